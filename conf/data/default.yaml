@@ -1,0 +1,5 @@
+# The embedded default: generated pedestrians written as a JAAD tree + AlphaPose JSON.
+_target_: pedstate.data.SyntheticSource
+cache_dir: ${paths.cache_dir}
+num_videos: 60
+seed: 0

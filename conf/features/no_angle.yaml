@@ -1,0 +1,5 @@
+# Without the static and dynamic angle groups.
+defaults:
+  - all
+
+groups: [position, distance]

@@ -1,0 +1,4 @@
+defaults:
+  - all
+
+groups: [position, angle, angle_dynamic]

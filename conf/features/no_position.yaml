@@ -1,0 +1,4 @@
+defaults:
+  - all
+
+groups: [distance, angle, angle_dynamic]

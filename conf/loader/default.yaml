@@ -1,0 +1,8 @@
+# Training windows and batches (paper: batch 32, windows of 30-64 frames, flip, balance).
+batch_size: 32
+eval_batch_size: 64
+max_len: 64
+min_len: 30
+flip: true
+balance: subsample  # subsample | weight | none
+num_workers: 0

@@ -1,0 +1,4 @@
+defaults:
+  - gru
+
+rnn: lstm

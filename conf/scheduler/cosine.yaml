@@ -1,0 +1,5 @@
+interval: epoch
+factory:
+  _target_: torch.optim.lr_scheduler.CosineAnnealingLR
+  _partial_: true
+  T_max: ${trainer.max_epochs}

@@ -1,0 +1,2 @@
+interval: step
+factory: null

@@ -1,0 +1,11 @@
+_target_: lightning.Trainer
+default_root_dir: ${paths.output_dir}
+max_epochs: 20
+accelerator: cpu
+devices: 1
+# New window offsets, flips and class sub-sampling every epoch.
+reload_dataloaders_every_n_epochs: 1
+log_every_n_steps: 10
+check_val_every_n_epoch: 1
+deterministic: false
+enable_progress_bar: true

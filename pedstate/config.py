@@ -1,0 +1,12 @@
+"""Hydra/OmegaConf glue shared by the command-line entry points."""
+
+from __future__ import annotations
+
+import os
+
+from omegaconf import OmegaConf
+
+CONFIG_PATH = "../conf"  # relative to the entry-point modules in pedstate/
+
+# Cached per process so every use inside one run resolves to the same value.
+OmegaConf.register_new_resolver("pid", lambda: os.getpid(), use_cache=True, replace=True)

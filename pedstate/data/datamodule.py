@@ -1,0 +1,82 @@
+"""The Lightning DataModule: tracks -> features -> training windows / whole eval tracks."""
+
+from __future__ import annotations
+
+import logging
+
+import lightning as L
+import numpy as np
+import torch
+from torch.utils.data import DataLoader
+
+from pedstate.data.sources import label_counts
+from pedstate.features import FeatureConfig, group_dims
+from pedstate.sequences import TrackDataset, TrackFeatures, WindowDataset, collate
+
+log = logging.getLogger(__name__)
+BALANCE = ("subsample", "weight", "none")
+
+
+class PoseDataModule(L.LightningDataModule):
+    """Args:
+        source: a track source (``JaadSource``, ``SyntheticSource``) with ``load()``.
+        features: which feature groups to compute.
+        balance: "subsample" the over-represented class's windows, "weight" the loss by
+            inverse class frequency, or "none".
+    """
+
+    def __init__(self, source, features: FeatureConfig, batch_size: int = 32, eval_batch_size: int = 64,
+                 max_len: int = 64, min_len: int = 30, flip: bool = True, balance: str = "subsample",
+                 num_workers: int = 0, seed: int = 0):
+        super().__init__()
+        if balance not in BALANCE:
+            raise ValueError(f"data.balance must be one of {BALANCE}, got {balance!r}")
+        self.source, self.features = source, features
+        self.batch_size, self.eval_batch_size = batch_size, eval_batch_size
+        self.max_len, self.min_len, self.flip, self.balance = max_len, min_len, flip, balance
+        self.num_workers, self.seed = num_workers, seed
+        self.tracks: dict[str, list[TrackFeatures]] | None = None
+
+    @property
+    def group_dims(self) -> dict[str, int]:
+        return group_dims(self.features)
+
+    def setup(self, stage: str | None = None) -> None:
+        if self.tracks is not None:
+            return
+        raw = self.source.load()
+        if not raw.get("train"):
+            raise ValueError("the data source yielded no training tracks")
+        self.counts = {k: label_counts(v) for k, v in raw.items()}
+        self.tracks = {k: [TrackFeatures.of(t, self.features, flip=self.flip and k == "train") for t in v]
+                       for k, v in raw.items()}
+        short = sum(len(t) < self.min_len for t in self.tracks["train"])
+        if short:
+            log.info("train: %d tracks shorter than min_len=%d are not cut into windows", short, self.min_len)
+
+    @property
+    def majority_class(self) -> int:
+        return int(np.argmax(self.counts["train"]))
+
+    def class_weights(self) -> torch.Tensor | None:
+        if self.balance != "weight":
+            return None
+        c = self.counts["train"].astype(np.float64)
+        return torch.tensor(c.sum() / (2 * np.maximum(c, 1)), dtype=torch.float32)
+
+    def train_dataloader(self):
+        epoch = self.trainer.current_epoch if self.trainer is not None else 0
+        ds = WindowDataset(self.tracks["train"], self.max_len, self.min_len, self.flip,
+                           self.balance == "subsample", seed=self.seed * 100_003 + epoch)
+        return DataLoader(ds, self.batch_size, shuffle=True, collate_fn=collate, num_workers=self.num_workers,
+                          generator=torch.Generator().manual_seed(self.seed * 100_003 + epoch), drop_last=False)
+
+    def eval_loader(self, subset: str):
+        return DataLoader(TrackDataset(self.tracks[subset]), self.eval_batch_size, shuffle=False,
+                          collate_fn=collate, num_workers=self.num_workers)
+
+    def val_dataloader(self):
+        return self.eval_loader("val")
+
+    def test_dataloader(self):
+        return self.eval_loader("test")

@@ -1,0 +1,73 @@
+"""Per-frame walking/standing metrics, the paper's and the ones that separate a model
+from always answering "walking" (86.8% of JAAD's test frames are walking)."""
+
+from __future__ import annotations
+
+import torch
+import torchmetrics.functional.classification as F
+from torchmetrics import Metric
+
+from pedstate.tracks.track import UNKNOWN
+
+
+def frame_metrics(p_walking: torch.Tensor, target: torch.Tensor, threshold: float = 0.5) -> dict[str, float]:
+    """Metrics of walking probabilities (N,) against labels (N,) in {0 standing, 1 walking}.
+
+    Example:
+        >>> m = frame_metrics(torch.tensor([0.9, 0.8, 0.3, 0.6]), torch.tensor([1, 1, 0, 0]))
+        >>> round(m["balanced_accuracy"], 3), round(m["standing_recall"], 3)
+        (0.75, 0.5)
+    """
+    p, y = p_walking.float(), target.long()
+    out = {"frames": float(len(y)), "walking_fraction": y.float().mean().item()}
+    if len(y) == 0:
+        return out
+    walk, stand = (p, y, threshold), (1 - p, 1 - y, 1 - threshold)
+    out["accuracy"] = F.binary_accuracy(*walk).item()
+    for name, (q, t, th) in {"walking": walk, "standing": stand}.items():
+        prefix = "" if name == "walking" else "standing_"
+        out[prefix + "precision"] = F.binary_precision(q, t, th).item()
+        out[prefix + "recall"] = F.binary_recall(q, t, th).item()
+        out[prefix + "f1"] = F.binary_f1_score(q, t, th).item()
+    out["balanced_accuracy"] = 0.5 * (out["recall"] + out["standing_recall"])
+    out["macro_f1"] = 0.5 * (out["f1"] + out["standing_f1"])
+    if 0 < y.sum() < len(y):  # ranking metrics need both classes
+        out["auroc"] = F.binary_auroc(p, y).item()
+        out["average_precision"] = F.binary_average_precision(p, y).item()
+    return out
+
+
+class FrameMetrics(Metric):
+    """Accumulates walking probabilities of labelled real frames across batches (and processes).
+
+    Example:
+        >>> m = FrameMetrics()
+        >>> m.update(torch.tensor([[0.9, 0.2, 0.5]]), torch.tensor([[1, 0, -1]]))
+        >>> m.compute()["accuracy"]
+        1.0
+    """
+
+    full_state_update = False
+
+    def __init__(self, threshold: float = 0.5, **kwargs):
+        super().__init__(**kwargs)
+        self.threshold = threshold
+        self.add_state("probs", default=[], dist_reduce_fx="cat")
+        self.add_state("targets", default=[], dist_reduce_fx="cat")
+
+    def update(self, p_walking: torch.Tensor, labels: torch.Tensor) -> None:
+        keep = labels != UNKNOWN
+        self.probs.append(p_walking[keep].detach().float())
+        self.targets.append(labels[keep].detach().long())
+
+    def values(self) -> tuple[torch.Tensor, torch.Tensor]:
+        cat = lambda x: torch.cat(x) if isinstance(x, list) else x  # noqa: E731 (synced states are tensors)
+        return cat(self.probs) if self.probs else torch.zeros(0), cat(self.targets) if self.targets else torch.zeros(0, dtype=torch.long)
+
+    def compute(self) -> dict[str, float]:
+        return frame_metrics(*self.values(), self.threshold)
+
+
+def majority_baseline(target: torch.Tensor, majority: int) -> dict[str, float]:
+    """The same metrics for always answering the training set's majority class."""
+    return frame_metrics(torch.full_like(target, float(majority), dtype=torch.float), target)

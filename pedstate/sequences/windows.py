@@ -1,0 +1,99 @@
+"""Training windows cut from tracks, flip augmentation and class balancing."""
+
+from __future__ import annotations
+
+from dataclasses import dataclass
+
+import numpy as np
+import torch
+
+from pedstate.features import FeatureConfig, extract
+from pedstate.tracks.track import STANDING, WALKING, Track
+
+
+@dataclass
+class TrackFeatures:
+    """A track's features, its mirror image's features, labels and step mask."""
+
+    key: str
+    features: dict[str, np.ndarray]
+    flipped: dict[str, np.ndarray]
+    labels: np.ndarray
+    frames: np.ndarray
+
+    @classmethod
+    def of(cls, track: Track, cfg: FeatureConfig, flip: bool = True) -> TrackFeatures:
+        feats = extract(track, cfg)
+        return cls(track.key, feats, extract(track.flipped(), cfg) if flip else feats,
+                   track.labels.astype(np.int64), track.frames)
+
+    def __len__(self) -> int:
+        return len(self.labels)
+
+
+def cut_windows(lengths: np.ndarray, max_len: int, min_len: int, rng: np.random.Generator):
+    """(track, start, length) windows: each track tiled from a random offset, pieces < min_len dropped."""
+    out = []
+    for i, L in enumerate(lengths):
+        if L < min_len:
+            continue
+        offset = int(rng.integers(0, max_len)) if L > max_len else 0
+        bounds = sorted({0, *range(offset, L, max_len), L})
+        out += [(i, s, e - s) for s, e in zip(bounds[:-1], bounds[1:]) if e - s >= min_len]
+    return out
+
+
+def balance_windows(windows, labels: list[np.ndarray], rng: np.random.Generator):
+    """Sub-sample windows of the over-represented class until both classes have equal frames.
+
+    A window's class is the majority of its labelled frames; the minority class's windows
+    and mixed windows are all kept.
+    """
+    counts = np.array([[np.sum(labels[i][s : s + n] == c) for c in (STANDING, WALKING)]
+                       for i, s, n in windows]).reshape(-1, 2)
+    totals = counts.sum(0)
+    if totals.min() == 0:
+        return windows
+    major = int(np.argmax(totals))
+    pure = counts[:, 1 - major] == 0
+    excess = totals[major] - totals[1 - major]
+    pure_frames = counts[pure, major].sum()
+    keep_p = 1.0 - min(1.0, excess / max(pure_frames, 1))
+    keep = ~pure | (rng.random(len(windows)) < keep_p)
+    return [w for w, k in zip(windows, keep) if k]
+
+
+class WindowDataset(torch.utils.data.Dataset):
+    """One epoch of training windows; a new instance per epoch draws new offsets and flips."""
+
+    def __init__(self, tracks: list[TrackFeatures], max_len: int = 64, min_len: int = 30,
+                 flip: bool = True, balance: bool = True, seed: int = 0):
+        rng = np.random.default_rng(seed)
+        self.tracks = tracks
+        windows = cut_windows(np.array([len(t) for t in tracks]), max_len, min_len, rng)
+        if balance:
+            windows = balance_windows(windows, [t.labels for t in tracks], rng)
+        self.windows = windows
+        self.flips = rng.random(len(windows)) < 0.5 if flip else np.zeros(len(windows), bool)
+
+    def __len__(self) -> int:
+        return len(self.windows)
+
+    def __getitem__(self, i: int):
+        t, s, n = self.windows[i]
+        tr = self.tracks[t]
+        feats = tr.flipped if self.flips[i] else tr.features
+        return {g: x[s : s + n] for g, x in feats.items()}, tr.labels[s : s + n]
+
+
+class TrackDataset(torch.utils.data.Dataset):
+    """Whole tracks, for validation, testing and prediction: every frame exactly once."""
+
+    def __init__(self, tracks: list[TrackFeatures]):
+        self.tracks = tracks
+
+    def __len__(self) -> int:
+        return len(self.tracks)
+
+    def __getitem__(self, i: int):
+        return self.tracks[i].features, self.tracks[i].labels

@@ -1,0 +1,68 @@
+"""The track: one pedestrian over time, the unit every later stage works on."""
+
+from __future__ import annotations
+
+from dataclasses import dataclass, field
+
+import numpy as np
+
+from pedstate.tracks.keypoints import FLIP_PERM, NUM_JOINTS
+
+WALKING, STANDING, UNKNOWN = 1, 0, -1
+LABELS = {"walking": WALKING, "standing": STANDING}
+OCCLUSION = {"none": 0, "part": 1, "full": 2}
+
+
+@dataclass
+class Track:
+    """One pedestrian over consecutive frames.
+
+    Arrays share the leading time axis T:
+      frames    (T,) int64    frame numbers, strictly increasing
+      keypoints (T, 17, 3)    COCO-17 x, y (pixels) and confidence in [0, 1]; a missing
+                              joint has confidence 0 and finite coordinates
+      boxes     (T, 4)        xtl, ytl, xbr, ybr in pixels
+      labels    (T,) int8     WALKING=1, STANDING=0, UNKNOWN=-1 (not trained or scored)
+      pose_mask (T,) bool     a pose was matched to the box in this frame
+      occlusion (T,) int8     0 none, 1 part, 2 full
+    """
+
+    video: str
+    track_id: str
+    frames: np.ndarray
+    keypoints: np.ndarray
+    boxes: np.ndarray
+    labels: np.ndarray
+    pose_mask: np.ndarray
+    occlusion: np.ndarray = None  # type: ignore[assignment]
+    image_width: float = 1920.0
+    meta: dict = field(default_factory=dict)
+
+    def __post_init__(self):
+        T = len(self.frames)
+        self.frames = np.asarray(self.frames, dtype=np.int64)
+        self.keypoints = np.asarray(self.keypoints, dtype=np.float32).reshape(T, NUM_JOINTS, 3)
+        self.boxes = np.asarray(self.boxes, dtype=np.float32).reshape(T, 4)
+        self.labels = np.asarray(self.labels, dtype=np.int8).reshape(T)
+        self.pose_mask = np.asarray(self.pose_mask, dtype=bool).reshape(T)
+        if self.occlusion is None:
+            self.occlusion = np.zeros(T, dtype=np.int8)
+        self.occlusion = np.asarray(self.occlusion, dtype=np.int8).reshape(T)
+
+    def __len__(self) -> int:
+        return len(self.frames)
+
+    @property
+    def key(self) -> str:
+        return f"{self.video}/{self.track_id}"
+
+    def flipped(self) -> Track:
+        """The mirror image: x -> width - x, and left/right joints swapped."""
+        kp = self.keypoints[:, FLIP_PERM].copy()
+        kp[..., 0] = self.image_width - kp[..., 0]
+        boxes = self.boxes.copy()
+        boxes[:, [0, 2]] = self.image_width - self.boxes[:, [2, 0]]
+        return Track(
+            self.video, self.track_id + "~flip", self.frames, kp, boxes, self.labels,
+            self.pose_mask, self.occlusion, self.image_width, dict(self.meta),
+        )  # fmt: skip

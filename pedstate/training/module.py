@@ -1,0 +1,86 @@
+"""Training and scoring the motion-state network with Lightning."""
+
+from __future__ import annotations
+
+from functools import partial
+
+import lightning as L
+import torch
+import torch.nn.functional as F
+
+from pedstate.metrics import FrameMetrics
+from pedstate.metrics.frame_metrics import majority_baseline
+from pedstate.model import MotionStateNet
+from pedstate.tracks.track import UNKNOWN
+
+
+class MotionStateModule(L.LightningModule):
+    """Args:
+        net: the network.
+        optimizer: a partial taking ``params`` (Hydra ``_partial_: true``).
+        scheduler: a partial taking ``optimizer``, or None.
+        scheduler_interval: "step" (the paper's decay every 3000 updates) or "epoch".
+        features: the feature configuration as a dict, stored in checkpoints.
+        class_weights: per-class loss weights (standing, walking) or None.
+        majority_class: the training set's majority, for the baseline on the test frames.
+    """
+
+    def __init__(self, net: MotionStateNet, optimizer: partial, scheduler: partial | None = None,
+                 scheduler_interval: str = "step", features: dict | None = None,
+                 class_weights: torch.Tensor | None = None, majority_class: int = 1):
+        super().__init__()
+        # Only plain data goes into checkpoints' hparams, so they load with weights_only=True.
+        self.save_hyperparameters({"net": net.hparams(), "features": features or {},
+                                   "scheduler_interval": scheduler_interval, "majority_class": majority_class})
+        self.net, self.optimizer, self.scheduler = net, optimizer, scheduler
+        self.register_buffer("class_weights", class_weights, persistent=False)
+        self.val_metrics, self.test_metrics = FrameMetrics(), FrameMetrics()
+
+    def forward(self, batch):
+        logits, _ = self.net(batch["features"], batch["mask"])
+        return logits
+
+    def loss(self, logits, labels):
+        keep = labels != UNKNOWN
+        if not keep.any():  # a batch with no labelled frame trains nothing, and is no NaN
+            return logits.sum() * 0.0
+        return F.cross_entropy(logits[keep], labels[keep], weight=self.class_weights)
+
+    def training_step(self, batch, _):
+        loss = self.loss(self(batch), batch["labels"])
+        self.log("train/loss", loss, prog_bar=True, batch_size=len(batch["labels"]))
+        return loss
+
+    def _eval_step(self, batch, metrics, stage):
+        logits = self(batch)
+        self.log(f"{stage}/loss", self.loss(logits, batch["labels"]), batch_size=len(batch["labels"]),
+                 sync_dist=True)
+        metrics.update(logits.softmax(-1)[..., 1], batch["labels"])
+
+    def validation_step(self, batch, _):
+        self._eval_step(batch, self.val_metrics, "val")
+
+    def test_step(self, batch, _):
+        self._eval_step(batch, self.test_metrics, "test")
+
+    def on_validation_epoch_end(self):
+        self._log_metrics(self.val_metrics, "val", prog_bar=("balanced_accuracy",))
+
+    def on_test_epoch_end(self):
+        _, targets = self.test_metrics.values()
+        self.test_baseline = majority_baseline(targets, self.hparams.majority_class)
+        self._log_metrics(self.test_metrics, "test")
+
+    def _log_metrics(self, metrics, stage, prog_bar=()):
+        values = metrics.compute()
+        self.last_metrics = {stage: values}
+        for k, v in values.items():
+            self.log(f"{stage}/{k}", v, prog_bar=k in prog_bar, sync_dist=False)
+        metrics.reset()
+
+    def configure_optimizers(self):
+        opt = self.optimizer(params=self.parameters())
+        if self.scheduler is None:
+            return opt
+        return {"optimizer": opt, "lr_scheduler": {"scheduler": self.scheduler(optimizer=opt),
+                                                   "interval": self.hparams.scheduler_interval}}

@@ -1,0 +1,72 @@
+"""One training run from a composed config: data -> model -> fit -> test -> outputs."""
+
+from __future__ import annotations
+
+import json
+import logging
+import math
+from dataclasses import asdict
+from pathlib import Path
+
+import lightning as L
+from hydra.utils import instantiate
+from omegaconf import DictConfig, OmegaConf
+
+from pedstate.data import PoseDataModule
+from pedstate.training.module import MotionStateModule
+
+log = logging.getLogger(__name__)
+
+
+def build(cfg: DictConfig) -> tuple[PoseDataModule, MotionStateModule]:
+    features = instantiate(cfg.features)
+    dm = PoseDataModule(instantiate(cfg.data), features, seed=cfg.seed, **cfg.loader)
+    dm.setup()
+    net = instantiate(cfg.model, group_dims=dm.group_dims)
+    module = MotionStateModule(
+        net, instantiate(cfg.optimizer), instantiate(cfg.scheduler.factory), cfg.scheduler.interval,
+        features=asdict(features), class_weights=dm.class_weights(), majority_class=dm.majority_class,
+    )  # fmt: skip
+    return dm, module
+
+
+def train(cfg: DictConfig) -> float | None:
+    out = Path(cfg.paths.output_dir)
+    L.seed_everything(cfg.seed, workers=True)
+    (out / "config.yaml").write_text(OmegaConf.to_yaml(cfg, resolve=True))
+    dm, module = build(cfg)
+    loggers = list(instantiate(cfg.logger).values()) if cfg.get("logger") else []
+    callbacks = list(instantiate(cfg.callbacks).values()) if cfg.get("callbacks") else []
+    trainer: L.Trainer = instantiate(cfg.trainer, logger=loggers, callbacks=callbacks)
+    log.info("run directory: %s", out)
+    trainer.fit(module, datamodule=dm, ckpt_path=cfg.ckpt_path)
+
+    best = trainer.checkpoint_callback.best_model_path if trainer.checkpoint_callback else ""
+    metrics = {"run_dir": str(out), "best_checkpoint": best, "epochs": trainer.current_epoch,
+               "val": {k[4:]: float(v) for k, v in trainer.callback_metrics.items() if k.startswith("val/")}}
+    if cfg.test:
+        trainer.test(module, datamodule=dm, ckpt_path=best or None)
+        metrics["test"] = module.last_metrics["test"]
+        metrics["majority_baseline"] = module.test_baseline
+    if trainer.is_global_zero:
+        (out / "metrics.json").write_text(json.dumps(metrics, indent=2))
+        log_hparams(loggers, cfg, metrics)
+        log.info("metrics: %s", out / "metrics.json")
+        log.info("TensorBoard: tensorboard --logdir %s", out)
+    objective = metrics.get("val", {}).get(cfg.objective.removeprefix("val/"))
+    return None if objective is None or math.isnan(objective) else float(objective)
+
+
+def log_hparams(loggers, cfg: DictConfig, metrics: dict) -> None:
+    """Final metrics beside the run's choices, so runs compare in TensorBoard's HPARAMS tab."""
+    params = {
+        "features": ",".join(cfg.features.groups), "dynamic": cfg.features.dynamic,
+        "rnn": cfg.model.rnn, "hidden_size": cfg.model.hidden_size, "embed_dim": cfg.model.embed_dim,
+        "optimizer": cfg.optimizer._target_.rsplit(".", 1)[-1], "lr": cfg.optimizer.lr,
+        "scheduler": (cfg.scheduler.factory or {}).get("_target_", "none").rsplit(".", 1)[-1],
+        "seed": cfg.seed, "data": cfg.data._target_.rsplit(".", 1)[-1],
+    }  # fmt: skip
+    final = {f"hparams/test_{k}": v for k, v in metrics.get("test", {}).items()}
+    for logger in loggers:
+        if hasattr(logger, "log_hyperparams"):
+            logger.log_hyperparams(params, metrics=final) if final else logger.log_hyperparams(params)

@@ -1,0 +1,21 @@
+"""Running the command-line entry points for real, in subprocesses."""
+
+from __future__ import annotations
+
+import os
+import subprocess
+import sys
+from pathlib import Path
+
+ROOT = Path(__file__).resolve().parents[1]
+# Tiny runs: few videos, short epochs, no progress bar noise in the logs.
+TINY = ["data.num_videos=6", "trainer.max_epochs=2", "trainer.enable_progress_bar=false"]
+
+
+def run_cli(module: str, *overrides: str, cache: Path, check: bool = True, timeout: int = 300):
+    env = {**os.environ, "PEDSTATE_CACHE": str(cache), "PYTHONUNBUFFERED": "1", "OMP_NUM_THREADS": "1"}
+    proc = subprocess.run([sys.executable, "-m", module, *overrides], cwd=ROOT, env=env,
+                          capture_output=True, text=True, timeout=timeout)
+    if check and proc.returncode != 0:
+        raise AssertionError(f"{module} {' '.join(overrides)} failed ({proc.returncode}):\n{proc.stderr[-4000:]}")
+    return proc

@@ -1,0 +1,72 @@
+"""`python -m pedstate.train` end to end: a real Lightning + Hydra run on generated data."""
+
+from __future__ import annotations
+
+import json
+from pathlib import Path
+
+import pytest
+import torch
+
+from tests.cli import TINY, run_cli
+
+
+@pytest.fixture(scope="module")
+def cache(tmp_path_factory) -> Path:
+    return tmp_path_factory.mktemp("cache")
+
+
+def check_run_dir(run: Path) -> dict:
+    assert (run / "config.yaml").is_file() and (run / ".hydra" / "config.yaml").is_file()
+    ckpts = {p.name for p in (run / "checkpoints").iterdir()}
+    assert "last.ckpt" in ckpts and any(n.startswith("best-") for n in ckpts), ckpts
+    assert list(run.rglob("events.out.tfevents.*")), "no TensorBoard event file"
+    assert ":" not in str(run.relative_to(run.parents[2]))
+    metrics = json.loads((run / "metrics.json").read_text())
+    for key in ("balanced_accuracy", "accuracy", "precision", "recall", "f1", "standing_recall", "auroc"):
+        assert 0.0 <= metrics["test"][key] <= 1.0, key
+    assert metrics["majority_baseline"]["balanced_accuracy"] == 0.5
+    assert metrics["test"]["frames"] == metrics["majority_baseline"]["frames"] > 0
+    return metrics
+
+
+def test_default_run_writes_everything(cache, tmp_path):
+    run = tmp_path / "run"
+    proc = run_cli("pedstate.train", *TINY, f"hydra.run.dir={run}", cache=cache)
+    metrics = check_run_dir(run)
+    assert metrics["epochs"] == 2
+    assert "tensorboard --logdir" in proc.stdout + proc.stderr
+    ckpt = torch.load(run / "checkpoints" / "last.ckpt", weights_only=True, map_location="cpu")
+    assert ckpt["hyper_parameters"]["features"]["groups"] == ["position", "distance", "angle", "angle_dynamic"]
+
+
+@pytest.mark.parametrize("overrides,expect", [
+    (["features=no_angle"], {"features": ["position", "distance"]}),
+    (["model=lstm", "optimizer=adamw", "scheduler=cosine"], {"rnn": "lstm"}),
+])  # fmt: skip
+def test_variants(cache, tmp_path, overrides, expect):
+    run = tmp_path / "run"
+    run_cli("pedstate.train", *TINY, *overrides, f"hydra.run.dir={run}", cache=cache)
+    check_run_dir(run)
+    hp = torch.load(run / "checkpoints" / "last.ckpt", weights_only=True)["hyper_parameters"]
+    if "features" in expect:
+        assert hp["features"]["groups"] == expect["features"]
+        assert set(hp["net"]["group_dims"]) == set(expect["features"])
+    if "rnn" in expect:
+        assert hp["net"]["rnn"] == expect["rnn"]
+
+
+def test_multirun_jobs_get_distinct_directories(cache, tmp_path):
+    sweep = tmp_path / "multi"
+    run_cli("pedstate.train", "-m", *TINY, "trainer.max_epochs=1", "seed=0,1", f"hydra.sweep.dir={sweep}", cache=cache)
+    jobs = sorted(p for p in sweep.iterdir() if p.is_dir() and p.name.isdigit())
+    assert [p.name for p in jobs] == ["0", "1"]
+    m0, m1 = (check_run_dir(p) for p in jobs)
+    assert m0["run_dir"] != m1["run_dir"]
+
+
+def test_bad_override_says_what_to_fix(cache, tmp_path):
+    proc = run_cli("pedstate.train", *TINY, "features.groups=[position,wings]", f"hydra.run.dir={tmp_path}/r",
+                   cache=cache, check=False)
+    assert proc.returncode != 0
+    assert "wings" in proc.stderr and "choose from" in proc.stderr
