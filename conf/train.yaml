@@ -16,7 +16,10 @@ defaults:
 
 task_name: train
 seed: 0
-# Resume: a checkpoint path, or "last" for this run directory's last.ckpt.
+# Continue a stopped run in its own directory, with its own config: resume=<run dir>.
+# Overrides given beside it (e.g. trainer.max_epochs=100) apply on top.
+resume: null
+# Start from a checkpoint's weights, optimizer and loop state (Lightning's ckpt_path).
 ckpt_path: null
 # Score the best checkpoint on the test subset when training ends.
 test: true

@@ -10,3 +10,5 @@ CONFIG_PATH = "../conf"  # relative to the entry-point modules in pedstate/
 
 # Cached per process so every use inside one run resolves to the same value.
 OmegaConf.register_new_resolver("pid", lambda: os.getpid(), use_cache=True, replace=True)
+# The first argument that is set: lets `resume=<run dir>` choose the run directory.
+OmegaConf.register_new_resolver("first", lambda *a: next((x for x in a if x not in (None, "")), None), replace=True)

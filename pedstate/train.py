@@ -4,21 +4,43 @@ Examples:
     python -m pedstate.train                                   # embedded default data
     python -m pedstate.train features=no_angle model=lstm optimizer=adamw
     python -m pedstate.train experiment=paper data=jaad data.root=../shared/JAAD
+    python -m pedstate.train resume=outputs/train/runs/<run>   # continue a stopped run
 """
 
 from __future__ import annotations
 
+import logging
+import os
+import sys
+
 import hydra
+from hydra.core.hydra_config import HydraConfig
+from hydra.errors import InstantiationException
 from omegaconf import DictConfig
+from omegaconf.errors import OmegaConfBaseException
 
 from pedstate.config import CONFIG_PATH
+from pedstate.tracks.errors import InputError
+
+log = logging.getLogger("pedstate.train")
+# Mistakes in the user's files or overrides: one clear message, no traceback.
+# HYDRA_FULL_ERROR=1 shows the traceback anyway.
+USER_ERRORS = (InputError, ValueError, InstantiationException, OmegaConfBaseException)
 
 
 @hydra.main(version_base="1.3", config_path=CONFIG_PATH, config_name="train")
 def main(cfg: DictConfig) -> float | None:
     from pedstate.training.run import train
 
-    return train(cfg)
+    try:
+        return train(cfg, HydraConfig.get().overrides.task)
+    except USER_ERRORS as err:
+        if HydraConfig.get().mode.name == "MULTIRUN" or os.environ.get("HYDRA_FULL_ERROR") == "1":
+            raise  # the sweep records the failed job and goes on
+        cause = err.__cause__ if isinstance(err, InstantiationException) and err.__cause__ else err
+        log.error("%s: %s", type(cause).__name__, cause)
+        print(f"error: {cause}", file=sys.stderr)
+        sys.exit(2)
 
 
 if __name__ == "__main__":

@@ -9,7 +9,7 @@ from pathlib import Path
 
 ROOT = Path(__file__).resolve().parents[1]
 # Tiny runs: few videos, short epochs, no progress bar noise in the logs.
-TINY = ["data.num_videos=6", "trainer.max_epochs=2", "trainer.enable_progress_bar=false"]
+TINY = ["data.num_videos=10", "trainer.max_epochs=2", "trainer.enable_progress_bar=false"]
 
 
 def run_cli(module: str, *overrides: str, cache: Path, check: bool = True, timeout: int = 300):

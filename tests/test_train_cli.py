@@ -23,6 +23,7 @@ def check_run_dir(run: Path) -> dict:
     assert list(run.rglob("events.out.tfevents.*")), "no TensorBoard event file"
     assert ":" not in str(run.relative_to(run.parents[2]))
     metrics = json.loads((run / "metrics.json").read_text())
+    assert 0 < metrics["test"]["walking_fraction"] < 1, "tiny test split must hold both classes"
     for key in ("balanced_accuracy", "accuracy", "precision", "recall", "f1", "standing_recall", "auroc"):
         assert 0.0 <= metrics["test"][key] <= 1.0, key
     assert metrics["majority_baseline"]["balanced_accuracy"] == 0.5

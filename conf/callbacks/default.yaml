@@ -9,3 +9,6 @@ model_checkpoint:
 lr_monitor:
   _target_: lightning.pytorch.callbacks.LearningRateMonitor
   logging_interval: step
+checkpoint_on_interrupt:
+  _target_: pedstate.training.callbacks.CheckpointOnInterrupt
+  dirpath: ${paths.output_dir}/checkpoints

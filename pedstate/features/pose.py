@@ -32,12 +32,19 @@ def valid_joints(kp: np.ndarray, conf_threshold: float) -> np.ndarray:
     return kp[..., 2] >= conf_threshold
 
 
+# Speed: the functions below gather the joints they need joint-major, as (k, T) rows, so
+# NumPy's inner loops run along time instead of over 2-long coordinate axes (3-4x faster).
+def _coords(kp: np.ndarray, joints) -> tuple[np.ndarray, np.ndarray]:
+    j = np.asarray(joints)
+    return kp[:, j, 0].T, kp[:, j, 1].T
+
+
 def pose_height(kp: np.ndarray, valid: np.ndarray) -> np.ndarray:
     """H: height of the box spanned by the valid keypoints, (T,), floored at 1 px."""
-    y = kp[..., 1]
-    top = np.where(valid, y, np.inf).min(axis=1)
-    bottom = np.where(valid, y, -np.inf).max(axis=1)
-    h = np.where(valid.sum(axis=1) >= 2, bottom - top, 0.0)
+    y, v = np.ascontiguousarray(kp[..., 1].T), np.ascontiguousarray(valid.T)
+    top = np.where(v, y, np.inf).min(axis=0)
+    bottom = np.where(v, y, -np.inf).max(axis=0)
+    h = np.where(np.count_nonzero(v, axis=0) >= 2, bottom - top, 0.0)
     return np.maximum(h, MIN_HEIGHT).astype(np.float32)
 
 
@@ -51,24 +58,27 @@ def neck(kp: np.ndarray, valid: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
 def position(kp: np.ndarray, valid: np.ndarray, H: np.ndarray) -> np.ndarray:
     """Arm and leg joints relative to the neck, divided by H: (T, 20)."""
     origin, ok = neck(kp, valid)
-    rel = (kp[:, LIMB_JOINTS, :2] - origin[:, None]) / H[:, None, None]
-    rel *= (valid[:, LIMB_JOINTS] & ok[:, None])[..., None]
-    return rel.reshape(len(kp), -1).astype(np.float32)
+    keep = (valid[:, LIMB_JOINTS] & ok[:, None]).T
+    rel = np.empty((len(kp), len(LIMB_JOINTS), 2), np.float32)
+    for c, v in enumerate(_coords(kp, LIMB_JOINTS)):
+        rel[:, :, c] = ((v - origin[:, c]) / H * keep).T
+    return rel.reshape(len(kp), -1)
 
 
 def distance(kp: np.ndarray, valid: np.ndarray, H: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
     """Left/right separations |d| / hip width, dx / H, dy / H per pair (T, 12), and validity."""
     a, b = np.array(PAIRS).T
-    d = kp[:, a, :2] - kp[:, b, :2]
-    ok = valid[:, a] & valid[:, b]
-    hips_ok = valid[:, J["l_hip"]] & valid[:, J["r_hip"]]
-    hip_w = np.where(hips_ok, np.linalg.norm(kp[:, J["l_hip"], :2] - kp[:, J["r_hip"], :2], axis=1), 0.0)
-    hip_w = np.maximum(hip_w, HIP_FLOOR * H)
-    norm = np.linalg.norm(d, axis=-1) / hip_w[:, None]
-    xy = d / H[:, None, None]
-    out = np.concatenate([norm, xy[..., 0], xy[..., 1]], axis=1)
-    ok = np.tile(ok, 3)
-    return (out * ok).astype(np.float32), ok
+    (xa, ya), (xb, yb) = _coords(kp, a), _coords(kp, b)
+    dx, dy = xa - xb, ya - yb
+    ok = (valid[:, a] & valid[:, b]).T
+    lh, rh = J["l_hip"], J["r_hip"]
+    hips_ok = valid[:, lh] & valid[:, rh]
+    hx, hy = kp[:, lh, 0] - kp[:, rh, 0], kp[:, lh, 1] - kp[:, rh, 1]
+    hip_w = np.maximum(np.where(hips_ok, np.sqrt(hx * hx + hy * hy), 0.0), HIP_FLOOR * H)
+    out = np.concatenate([np.sqrt(dx * dx + dy * dy) / hip_w, dx / H, dy / H])
+    ok = np.tile(ok, (3, 1))
+    out *= ok
+    return np.ascontiguousarray(out.T, np.float32), ok.T
 
 
 def angles(kp: np.ndarray, valid: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
@@ -80,15 +90,15 @@ def angles(kp: np.ndarray, valid: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
     """
     def seg(pairs):
         a, b = np.array(pairs).T
-        d = kp[:, b, :2] - kp[:, a, :2]
-        return np.arctan2(-d[..., 1], d[..., 0]), valid[:, a] & valid[:, b]
+        (xa, ya), (xb, yb) = _coords(kp, a), _coords(kp, b)
+        return np.arctan2(-(yb - ya), xb - xa), (valid[:, a] & valid[:, b]).T
 
     s, s_ok = seg(SEGMENTS)
-    diff = wrap(s[:, :4] - s[:, 4:])
+    diff = wrap(s[:4] - s[4:])
     c, c_ok = seg(CROSS)
-    ang = np.concatenate([s, diff, c], axis=1)
-    ok = np.concatenate([s_ok, s_ok[:, :4] & s_ok[:, 4:], c_ok], axis=1)
-    return np.where(ok, ang, 0.0), ok
+    ang = np.concatenate([s, diff, c])
+    ok = np.concatenate([s_ok, s_ok[:4] & s_ok[4:], c_ok])
+    return np.ascontiguousarray(np.where(ok, ang, 0.0).T), np.ascontiguousarray(ok.T)
 
 
 def encode_angles(ang: np.ndarray, ok: np.ndarray) -> np.ndarray:
@@ -97,17 +107,27 @@ def encode_angles(ang: np.ndarray, ok: np.ndarray) -> np.ndarray:
 
 
 def wrap(a: np.ndarray) -> np.ndarray:
-    return (a + np.pi) % (2 * np.pi) - np.pi
+    """(a + pi) mod 2pi - pi, as ``%`` computes it, but with fmod (3x faster than ``%``)."""
+    pi, two_pi = np.asarray(np.pi, a.dtype), np.asarray(2 * np.pi, a.dtype)
+    r = np.fmod(a + pi, two_pi)
+    r += np.where(r < 0, two_pi, 0)
+    return r - pi
 
 
-def time_diff(x: np.ndarray, ok: np.ndarray | None = None, angular: bool = False) -> np.ndarray:
-    """Causal first difference x_t - x_{t-1}; 0 at t=0 and where either end is missing."""
+def time_diff(x: np.ndarray, ok: np.ndarray | None = None, angular: bool = False,
+              first: np.ndarray | None = None) -> np.ndarray:
+    """Causal first difference x_t - x_{t-1}; 0 at t=0 and where either end is missing.
+
+    ``first`` (T,) bool marks rows that start a track when x holds several tracks end to end.
+    """
     d = np.zeros_like(x)
     d[1:] = x[1:] - x[:-1]
     if angular:
         d = wrap(d)
-    if ok is not None:
-        both = np.zeros_like(ok)
-        both[1:] = ok[1:] & ok[:-1]
+    if ok is not None or first is not None:
+        both = np.zeros(x.shape if ok is None else ok.shape, bool)
+        both[1:] = True if ok is None else ok[1:] & ok[:-1]
+        if first is not None:
+            both[first] = False
         d *= both
     return d.astype(np.float32)

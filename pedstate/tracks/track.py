@@ -11,6 +11,8 @@ from pedstate.tracks.keypoints import FLIP_PERM, NUM_JOINTS
 WALKING, STANDING, UNKNOWN = 1, 0, -1
 LABELS = {"walking": WALKING, "standing": STANDING}
 OCCLUSION = {"none": 0, "part": 1, "full": 2}
+# JAAD annotations_vehicle/ actions of the ego car.
+EGO = {"stopped": 0, "moving_slow": 1, "moving_fast": 2, "decelerating": 3, "accelerating": 4}
 
 
 @dataclass
@@ -25,6 +27,7 @@ class Track:
       labels    (T,) int8     WALKING=1, STANDING=0, UNKNOWN=-1 (not trained or scored)
       pose_mask (T,) bool     a pose was matched to the box in this frame
       occlusion (T,) int8     0 none, 1 part, 2 full
+      ego       (T,) int8     ego-vehicle state (``EGO`` codes), -1 where unknown
     """
 
     video: str
@@ -37,6 +40,7 @@ class Track:
     occlusion: np.ndarray = None  # type: ignore[assignment]
     image_width: float = 1920.0
     meta: dict = field(default_factory=dict)
+    ego: np.ndarray = None  # type: ignore[assignment]
 
     def __post_init__(self):
         T = len(self.frames)
@@ -48,6 +52,7 @@ class Track:
         if self.occlusion is None:
             self.occlusion = np.zeros(T, dtype=np.int8)
         self.occlusion = np.asarray(self.occlusion, dtype=np.int8).reshape(T)
+        self.ego = np.full(T, -1, np.int8) if self.ego is None else np.asarray(self.ego, np.int8).reshape(T)
 
     def __len__(self) -> int:
         return len(self.frames)
@@ -64,5 +69,5 @@ class Track:
         boxes[:, [0, 2]] = self.image_width - self.boxes[:, [2, 0]]
         return Track(
             self.video, self.track_id + "~flip", self.frames, kp, boxes, self.labels,
-            self.pose_mask, self.occlusion, self.image_width, dict(self.meta),
+            self.pose_mask, self.occlusion, self.image_width, dict(self.meta), self.ego,
         )  # fmt: skip

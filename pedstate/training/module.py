@@ -78,6 +78,15 @@ class MotionStateModule(L.LightningModule):
             self.log(f"{stage}/{k}", v, prog_bar=k in prog_bar, sync_dist=False)
         metrics.reset()
 
+    def on_save_checkpoint(self, checkpoint: dict) -> None:
+        # Dropout draws from torch's global generator: keep it so a resumed run continues
+        # exactly as an uninterrupted one would (data windows are seeded per epoch).
+        checkpoint["torch_rng_state"] = torch.get_rng_state()
+
+    def on_load_checkpoint(self, checkpoint: dict) -> None:
+        if "torch_rng_state" in checkpoint:
+            torch.set_rng_state(checkpoint["torch_rng_state"])
+
     def configure_optimizers(self):
         opt = self.optimizer(params=self.parameters())
         if self.scheduler is None:

@@ -13,6 +13,7 @@ from hydra.utils import instantiate
 from omegaconf import DictConfig, OmegaConf
 
 from pedstate.data import PoseDataModule
+from pedstate.tracks.errors import InputError
 from pedstate.training.module import MotionStateModule
 
 log = logging.getLogger(__name__)
@@ -30,11 +31,49 @@ def build(cfg: DictConfig) -> tuple[PoseDataModule, MotionStateModule]:
     return dm, module
 
 
-def train(cfg: DictConfig) -> float | None:
+def resumed(cfg: DictConfig, overrides: list[str]) -> DictConfig:
+    """The stopped run's own config, with the command line's plain key=value overrides on top."""
+    run = Path(cfg.resume)
+    saved, last = run / "config.yaml", run / "checkpoints" / "last.ckpt"
+    if not saved.is_file():
+        raise InputError(run, "resume", "no config.yaml here: not a pedstate run directory",
+                         "pass resume=outputs/train/runs/<run>")
+    if not last.is_file():
+        raise InputError(run, "resume", "no checkpoints/last.ckpt: the run stopped before its first checkpoint",
+                         "start it again without resume")
+    base = OmegaConf.load(saved)
+    extra = [o.lstrip("+") for o in overrides if not o.startswith(("resume=", "hydra."))]
+    groups = [o for o in extra if "." not in o.split("=", 1)[0]]
+    if groups:
+        raise InputError(run, "resume", f"cannot change config groups or top-level keys of a run: {groups}",
+                         "resume with plain key=value overrides only, e.g. trainer.max_epochs=100")
+    merged = OmegaConf.merge(base, OmegaConf.from_dotlist(extra))
+    merged.resume, merged.ckpt_path = str(run), str(last)
+    return merged
+
+
+def check_checkpoint_features(ckpt_path: str, features: dict) -> None:
+    """A checkpoint from another feature configuration cannot continue this run: say so plainly."""
+    import torch
+
+    hp = torch.load(ckpt_path, map_location="cpu", weights_only=True).get("hyper_parameters", {})
+    if hp.get("features") and hp["features"] != features:
+        raise InputError(ckpt_path, "hyper_parameters.features",
+                         f"checkpoint was trained with features {hp['features']}, this run uses {features}",
+                         "use the same features=... as the checkpoint's run, or train from scratch")
+
+
+def train(cfg: DictConfig, overrides: list[str] = ()) -> float | None:
+    if cfg.get("resume"):
+        cfg = resumed(cfg, list(overrides))
+        log.info("resuming %s from %s", cfg.resume, cfg.ckpt_path)
     out = Path(cfg.paths.output_dir)
     L.seed_everything(cfg.seed, workers=True)
-    (out / "config.yaml").write_text(OmegaConf.to_yaml(cfg, resolve=True))
+    if not cfg.get("resume"):
+        (out / "config.yaml").write_text(OmegaConf.to_yaml(cfg, resolve=True))
     dm, module = build(cfg)
+    if cfg.ckpt_path and cfg.ckpt_path != "last":
+        check_checkpoint_features(cfg.ckpt_path, module.hparams.features)
     loggers = list(instantiate(cfg.logger).values()) if cfg.get("logger") else []
     callbacks = list(instantiate(cfg.callbacks).values()) if cfg.get("callbacks") else []
     trainer: L.Trainer = instantiate(cfg.trainer, logger=loggers, callbacks=callbacks)

@@ -1,0 +1,12 @@
+"""Synthetic pedestrians: the embedded default dataset, written in JAAD + AlphaPose formats.
+
+A physics- and biomechanics-driven simulation (articulated skeleton, normative gait, standing
+behaviour, busy arms, walk/stand transitions, dashcam ego-motion, detector noise and occlusion)
+whose output goes through the same loaders as real data. See docs/synthetic.md.
+"""
+
+from pedstate.synthetic.dataset import DEFAULTS, GENERATOR_VERSION, generate
+from pedstate.synthetic.stats import dataset_stats, format_stats
+from pedstate.synthetic.figure import plot_samples
+
+__all__ = ["generate", "dataset_stats", "format_stats", "plot_samples", "GENERATOR_VERSION", "DEFAULTS"]

@@ -1,0 +1,119 @@
+"""One pedestrian's behaviour over a track: walk/stand plan, transitions, and the full 3D motion.
+
+A single gait amplitude a(t) in [0, 1] carries the state: the walking speed is a * v, leg angles
+blend the standing posture (a = 0) with the normative gait curves (a = 1), and the gait phase is
+the integral of the speed-dependent stride frequency, so steps shorten and slow together.
+Transitions follow the gait literature:
+- Gait termination (walk -> stand) takes about one to two steps after the stop is planned
+  (Jaeger & Vanitchatchavan 1992, J. Biomech. 25:1233): a decays over 1.0-2.0 s.
+- Gait initiation (stand -> walk) reaches steady-state speed by the end of the first stride,
+  about 1-1.5 s (Breniere & Do 1986, J. Biomech. 19:1035): a rises over 0.8-1.6 s.
+The walking label is a > 0.35 (the first visible step on initiation, the last one on stopping),
+a judgement frame-level annotators also have to make.
+"""
+
+from __future__ import annotations
+
+import numpy as np
+
+from pedstate.synthetic import arms, gait, signals, standing
+from pedstate.synthetic.skeleton import Body, forward_kinematics
+
+KINDS = ("walk", "stand", "walk_stand", "stand_walk", "walk_stand_walk", "stand_walk_stand")
+WALK_LABEL_THRESHOLD = 0.35
+
+
+def sample_kind(u: float, p_transition: float, p_stand: float) -> str:
+    """Behaviour kind from a uniform number u (the caller passes a low-discrepancy sequence so
+    the dataset's class ratio and transition share vary little between seeds)."""
+    if u < p_transition:
+        w = np.cumsum([0.45, 0.35, 0.12, 0.08])
+        return KINDS[2 + int(np.searchsorted(w, u / p_transition * w[-1]))]
+    return "stand" if u < p_transition + p_stand else "walk"
+
+
+def gait_amplitude(rng: np.random.Generator, T: int, fps: float, kind: str) -> np.ndarray:
+    """a(t) for the planned sequence of states, with min-jerk transitions."""
+    t = np.arange(T) / fps
+    states = kind.split("_")
+    n = len(states) - 1
+    if n == 0:
+        return np.full(T, 1.0 if kind == "walk" else 0.0)
+    # transition onsets: walking segments are longer than standing ones within a track (in JAAD
+    # about 80% of the frames of tracks with a transition are walking)
+    w = np.array([rng.uniform(1.0, 3.0) if s == "walk" else rng.uniform(0.25, 1.0) for s in states])
+    cuts = np.cumsum(w)[:-1] / w.sum() * T / fps
+    a0 = 1.0 if states[0] == "walk" else 0.0
+    deltas, durs = [], []
+    level = a0
+    for s in states[1:]:
+        target = 1.0 if s == "walk" else 0.0
+        deltas.append(target - level)
+        durs.append(rng.uniform(1.0, 2.0) if target == 0 else rng.uniform(0.8, 1.6))
+        level = target
+    starts = cuts - 0.5 * np.array(durs)
+    return np.clip(a0 + signals.steps(t, starts, deltas, durs), 0.0, 1.0)
+
+
+def sample_style(rng: np.random.Generator) -> dict:
+    """Per-person idiosyncrasy: gait ranges, arm swing, fidgeting, busy hands while walking."""
+    return {
+        "hip_gain": rng.normal(1.0, 0.08), "knee_gain": rng.normal(1.0, 0.08),
+        "arm_gain": float(np.exp(rng.normal(0.0, 0.35))), "fidget": rng.uniform(0.5, 1.6),
+        "busy_walker": 1.0 if rng.random() < 0.45 else 0.0,
+    }  # fmt: skip
+
+
+def simulate_person(rng: np.random.Generator, T: int, fps: float, body: Body, speed: float,
+                    heading: float, start_xy, kind: str, style: dict | None = None) -> dict:
+    """3D motion of one pedestrian over T frames.
+
+    Returns the forward-kinematics output (coco, extra, head_fwd, body_fwd in world metres) plus
+    a (gait amplitude), label (1 walking / 0 standing), gesture (hand_gesture per frame), speed.
+    """
+    style = style or sample_style(rng)
+    t = np.arange(T) / fps
+    a = gait_amplitude(rng, T, fps, kind)
+    leg = body.thigh + body.shank + body.ankle
+    v = speed * a
+    phase = gait.gait_phase(v, leg, fps, rng.uniform(0, 1))
+    walk = gait.leg_angles(phase, speed, leg, style)
+    pel = gait.pelvis_and_trunk(phase, v)
+    st = standing.standing_posture(rng, t, leg, style)
+    A = a[:, None]
+    ch = {
+        "hip_flex": (1 - A) * st["hip_flex"] + A * walk["hip"],
+        "knee": (1 - A) * st["knee"] + A * walk["knee"],
+        "ankle": (1 - A) * st["ankle"] + A * walk["ankle"],
+        "hip_abd": (1 - A) * st["hip_abd"] + A * np.deg2rad(rng.uniform(1.0, 4.0)),
+        "pelvis_rot": (1 - a) * st["pelvis_rot"] + pel["pelvis_rot"],
+        "pelvis_obl": (1 - a) * st["pelvis_obl"] + pel["pelvis_obl"],
+        "trunk_lean": (1 - a) * st["trunk_lean"] + a * pel["trunk_lean"],
+        "trunk_side": (1 - a) * st["trunk_side"],
+        "trunk_twist": pel["trunk_twist"] + np.deg2rad(3) * signals.lowfreq_noise(rng, t, 0.05, 0.4)[:, 0],
+    }  # fmt: skip
+    hs = standing.head_turns(rng, t, 40.0, rng.uniform(1.5, 5.0))
+    hw = standing.head_turns(rng, t, 15.0, rng.uniform(2.0, 8.0))
+    ar = arms.arm_activities(rng, t, fps, a < 0.5, style["busy_walker"])
+    ch["head_yaw"] = (1 - a) * hs["head_yaw"] + a * hw["head_yaw"]
+    ch["head_pitch"] = (1 - a) * hs["head_pitch"] + a * hw["head_pitch"] + ar["head_pitch"]
+    sw = gait.arm_swing(phase, v, style["arm_gain"])
+    ch["sh_flex"] = ar["sh_flex"] + ar["swing_gain"] * sw["sh_flex"]
+    ch["elbow"] = np.clip(ar["elbow"] + ar["swing_gain"] * sw["elbow"], 0.0, np.deg2rad(150))
+    ch["sh_abd"], ch["sh_rot"] = ar["sh_abd"], ar["sh_rot"]
+    # heading: slow drift while walking; standers face their own way and turn in place
+    drift = np.deg2rad(rng.uniform(0, 6)) * signals.lowfreq_noise(rng, t, 0.02, 0.15)[:, 0]
+    offset = rng.normal(0, np.deg2rad(35)) if kind != "walk" else 0.0
+    psi_walk = heading + drift
+    ch["heading"] = psi_walk + (1 - a) * (offset + st["heading_delta"])
+    step = v / fps
+    travel = np.cumsum(np.stack([step * np.cos(psi_walk), step * np.sin(psi_walk)], 1), 0) - np.stack(
+        [step * np.cos(psi_walk), step * np.sin(psi_walk)], 1)  # position at frame start
+    shift = (1 - A) * st["shift"] + A * np.stack([0 * a, pel["sway_y"]], 1)
+    c, s = np.cos(ch["heading"]), np.sin(ch["heading"])
+    shift_w = np.stack([c * shift[:, 0] - s * shift[:, 1], s * shift[:, 0] + c * shift[:, 1]], 1)
+    ch["root"] = np.asarray(start_xy, float)[None] + travel + shift_w
+    out = forward_kinematics(body, ch)
+    out.update(a=a, label=(a > WALK_LABEL_THRESHOLD).astype(np.int8), gesture=ar["gesture"],
+               speed=v, heading=ch["heading"])
+    return out

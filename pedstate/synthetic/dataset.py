@@ -1,0 +1,108 @@
+"""Seeded, cached, atomic generation of the synthetic JAAD-shaped dataset.
+
+The output directory is named by a hash of every generation parameter (seed, size, the knobs in
+DEFAULTS and GENERATOR_VERSION), so a changed parameter or generator gets a fresh directory and
+an unchanged one is reused. Videos are written into a private temporary directory which is
+renamed into place in one step, with the DONE marker as its last file, so a crashed or concurrent
+run never leaves a half-written dataset under the final name.
+Every video draws from its own SeedSequence child (seed, video index): the output does not
+depend on the order videos are generated in.
+"""
+
+from __future__ import annotations
+
+import hashlib
+import json
+import os
+import shutil
+import sys
+from pathlib import Path
+
+import numpy as np
+
+from pedstate.synthetic import scene, writer
+
+GENERATOR_VERSION = "1"
+DEFAULTS = {
+    "fps": 30.0,
+    "width": 1920,
+    "height": 1080,
+    "min_frames": 300,
+    "max_frames": 600,
+    "pedestrians_per_video": 4.0,
+    "bystanders_per_video": 0.4,
+    "false_positives": 3.0,
+    "transition_fraction": 0.26,
+    "standing_fraction": 0.08,
+    "short_track_fraction": 0.15,
+    "noise_scale": 1.0,
+}
+
+
+def resolve_params(num_videos: int, seed: int, params: dict) -> dict:
+    unknown = set(params) - set(DEFAULTS)
+    if unknown:
+        raise TypeError(f"unknown synthetic parameters: {sorted(unknown)}; known: {sorted(DEFAULTS)}")
+    p = {**DEFAULTS, **params}
+    p.update(num_videos=int(num_videos), seed=int(seed), version=GENERATOR_VERSION)
+    return p
+
+
+def dataset_key(p: dict) -> str:
+    blob = json.dumps(p, sort_keys=True, default=float)
+    return hashlib.sha1(blob.encode()).hexdigest()[:12]
+
+
+def _progress(total: int, enabled: bool):
+    if not enabled:
+        return None
+    try:
+        from tqdm import tqdm
+    except ImportError:
+        return None
+    return tqdm(total=total, desc="synthetic videos", unit="video", file=sys.stderr, leave=False)
+
+
+def generate(root: str | Path, *, num_videos: int = 60, seed: int = 0, progress: bool = True,
+             **params) -> Path:
+    """Generate (or reuse) the synthetic dataset under root/<key>/ and return that directory.
+
+    Layout: annotations/video_XXXX.xml, annotations_vehicle/video_XXXX_vehicle.xml,
+    split_ids/{default,high_visibility,all_videos}/{train,val,test}.txt,
+    poses/alphapose/video_XXXX.json, params.json, DONE.
+    """
+    p = resolve_params(num_videos, seed, params)
+    root = Path(root)
+    final = root / dataset_key(p)
+    if (final / "DONE").exists():
+        return final
+    root.mkdir(parents=True, exist_ok=True)
+    tmp = root / f".tmp-{final.name}-{os.getpid()}"
+    if tmp.exists():
+        shutil.rmtree(tmp)
+    writer.make_dirs(tmp)
+    names = [f"video_{i + 1:04d}" for i in range(p["num_videos"])]
+    bar = _progress(len(names), progress)
+    for i, name in enumerate(names):
+        rng = np.random.default_rng(np.random.SeedSequence([p["seed"], i]))
+        writer.write_video(scene.simulate_video(rng, name, p, i), tmp)
+        if bar is not None:
+            bar.update(1)
+        elif progress:
+            print(f"\rsynthetic: {i + 1}/{len(names)} videos", end="", file=sys.stderr, flush=True)
+    if bar is not None:
+        bar.close()
+    elif progress:
+        print(file=sys.stderr)
+    writer.write_splits(names, tmp, np.random.default_rng(np.random.SeedSequence([p["seed"], 10**6])))
+    (tmp / "params.json").write_text(json.dumps(p, sort_keys=True, indent=1) + "\n")
+    (tmp / "DONE").write_text(GENERATOR_VERSION + "\n")  # last file; the rename publishes all
+    if final.exists() and not (final / "DONE").exists():
+        shutil.rmtree(final, ignore_errors=True)  # debris of an interrupted older layout
+    try:
+        os.replace(tmp, final)
+    except OSError:  # another process published the same dataset first
+        shutil.rmtree(tmp, ignore_errors=True)
+        if not (final / "DONE").exists():
+            raise
+    return final

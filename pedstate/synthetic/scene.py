@@ -1,0 +1,176 @@
+"""One video: a moving dashcam, the pedestrians it sees, their annotations and detections.
+
+Where pedestrians are and which way they go follows JAAD's setting (street scenes filmed while
+driving; Rasouli et al. 2017): many cross the road (side view), many walk along the pavement
+towards or away from the car (frontal/back view, the hard case for leg-based cues), the rest at
+any angle. Distances are log-uniform over ~3.5-22 m (more near ones leave the view early), so box heights spread over ~30-500 px.
+Body height: adults ~N(1.70, 0.09) m; about 12% children of 1.0-1.5 m. Steady walking speed
+~N(1.35, 0.2) m/s clipped to 0.8-1.8 (Bohannon 1997, Age Ageing 26:15: comfortable gait speed
+1.3-1.46 m/s in adults).
+"""
+
+from __future__ import annotations
+
+from dataclasses import dataclass, field
+
+import numpy as np
+
+from pedstate.synthetic import behaviour, camera, detector, occlusion, signals
+from pedstate.synthetic.skeleton import Body
+
+FALSE_POSITIVE_TEMPLATE = np.array([
+    (0.5, 0.07), (0.53, 0.05), (0.47, 0.05), (0.57, 0.06), (0.43, 0.06), (0.7, 0.2), (0.3, 0.2),
+    (0.75, 0.37), (0.25, 0.37), (0.75, 0.5), (0.25, 0.5), (0.6, 0.52), (0.4, 0.52), (0.6, 0.73),
+    (0.4, 0.73), (0.6, 0.95), (0.4, 0.95)])  # fmt: skip
+
+
+@dataclass
+class TrackOut:
+    label: str            # "pedestrian" (behaviour track) or "ped" (bystander)
+    num: int              # pedestrian number within the video
+    frames: np.ndarray    # (T,) video frames
+    box: np.ndarray       # (T,4) annotation xyxy
+    attrs: dict           # per-frame attribute name -> (T,) str array
+    det: dict             # detector output (keypoints, mask, box, score)
+
+
+@dataclass
+class VideoOut:
+    name: str
+    n_frames: int
+    tracks: list = field(default_factory=list)
+    false_pos: list = field(default_factory=list)  # (frame, keypoints (17,3), box xywh, score)
+    vehicle: list = field(default_factory=list)
+
+
+def _track_length(rng, p_short, n):
+    if rng.random() < p_short:
+        return int(rng.integers(15, 61))
+    return int(np.clip(np.exp(rng.normal(np.log(170), 0.55)), 61, n))
+
+
+def _heading(rng):
+    r = rng.random()
+    if r < 0.45:  # crossing the road
+        return rng.choice([0.0, np.pi]) + rng.normal(0, np.deg2rad(15)), True
+    if r < 0.8:  # along the pavement, towards or away from the car
+        return rng.choice([-np.pi / 2, np.pi / 2]) + rng.normal(0, np.deg2rad(12)), False
+    return rng.uniform(-np.pi, np.pi), False
+
+
+def _longest_run(ok):
+    """(start, stop) of the longest run of True."""
+    d = np.diff(np.r_[0, ok.astype(np.int8), 0])
+    starts, stops = np.flatnonzero(d == 1), np.flatnonzero(d == -1)
+    if len(starts) == 0:
+        return 0, 0
+    k = int(np.argmax(stops - starts))
+    return int(starts[k]), int(stops[k])
+
+
+def simulate_pedestrian(rng, cam, n, fps, p, u_kind, label="pedestrian"):
+    """Place and simulate one pedestrian; None when no placement keeps it in view long enough."""
+    L = _track_length(rng, p["short_track_fraction"], n)
+    H = rng.uniform(1.0, 1.5) if rng.random() < 0.12 else float(np.clip(rng.normal(1.70, 0.09), 1.5, 1.95))
+    body = Body.from_height(H)
+    speed = float(np.clip(rng.normal(1.35, 0.2), 0.8, 1.8))
+    heading, crossing = _heading(rng)
+    kind = behaviour.sample_kind(u_kind, p["transition_fraction"], p["standing_fraction"])
+    m = behaviour.simulate_person(rng, L, fps, body, speed, heading, (0.0, 0.0), kind)
+    for _ in range(8):  # new placements of the same person until it stays in view long enough
+        s = int(rng.integers(0, n - L + 1))
+        mid = L // 2
+        target = camera.to_world(cam, s + mid, rng.uniform(150, cam.width - 150),
+                                 float(np.exp(rng.uniform(np.log(3.5), np.log(22)))))
+        off = np.r_[target - m["coco"][mid, 11:13, :2].mean(0), 0.0]
+        pts = np.concatenate([m["coco"], m["extra"]], 1) + off
+        frames = np.arange(s, s + L)
+        uv, depth = camera.project(cam, frames, pts)
+        x0, y0 = uv[..., 0].min(1), uv[..., 1].min(1)
+        x1, y1 = uv[..., 0].max(1), uv[..., 1].max(1)
+        ok = (depth.min(1) > 2.5) & (x0 >= 0) & (y0 >= 0) & (x1 < cam.width) & (y1 < cam.height)
+        a, b = _longest_run(ok)
+        lab = m["label"][a:b]
+        # keep the planned behaviour: a transition track must show its transition in view
+        if b - a >= 15 and (kind in ("walk", "stand") or (lab[1:] != lab[:-1]).any()):
+            break
+    else:
+        return None
+    sl = slice(a, b)
+    T = b - a
+    hpx = (y1 - y0)[sl]
+    margin = np.array([-0.045, -0.01, 0.045, 0.01]) * hpx[:, None]
+    jitter = 0.008 * hpx[:, None] * signals.lowfreq_noise(rng, np.arange(T) / fps, 0.1, 1.0, 4, 4)
+    box = np.stack([x0[sl], y0[sl], x1[sl], y1[sl]], 1) + margin + jitter
+    box = np.clip(box, 0, [cam.width - 1, cam.height - 1, cam.width - 1, cam.height - 1])
+    # viewing geometry for the detector's self-occlusion and face visibility
+    cam_xy = cam.pos[frames[sl], :2]
+    ray = m["coco"][sl, 0, :2] + off[:2] - cam_xy
+    ray /= np.linalg.norm(ray, axis=1, keepdims=True)
+    hf = m["head_fwd"][sl, :2] / np.maximum(np.linalg.norm(m["head_fwd"][sl, :2], axis=1, keepdims=True), 1e-6)
+    facing = -(hf * ray).sum(1)
+    bf = m["body_fwd"][sl, :2]
+    side_view = np.sqrt(np.clip(1 - (bf * ray).sum(1) ** 2, 0, 1))
+    far_left = ((np.stack([-bf[:, 1], bf[:, 0]], 1) * ray).sum(1) > 0).astype(float)
+    occ = occlusion.sample_occlusion(rng, T, fps)
+    det = detector.detect(rng, uv[sl, :17], box, facing, side_view, far_left, occ.hidden_frac,
+                          occ.full, detector.sample_quality(rng, p["noise_scale"]))
+    lab = m["label"][sl]
+    standing = m["a"][sl] < 0.5
+    attrs = {
+        "action": np.where(lab == 1, "walking", "standing"),
+        "occlusion": occ.attribute(),
+        "look": np.where(facing > 0.82, "looking", "not-looking"),
+        "cross": np.where(crossing & (lab == 1), "crossing", "not-crossing"),
+        "hand_gesture": np.where(standing, m["gesture"][sl], "__undefined__"),
+        "reaction": np.full(T, "__undefined__"),
+        "nod": np.full(T, "__undefined__"),
+    }
+    return TrackOut(label, 0, frames[sl], box, attrs, det)
+
+
+def false_positives(rng, tracks, n, k, width, height):
+    """k spurious person detections (a pole, a bin) in frames where they overlap no pedestrian."""
+    out = []
+    for _ in range(k):
+        h = rng.uniform(40, 250)
+        w = 0.4 * h
+        x, y = rng.uniform(0, width - w), rng.uniform(0.3 * height, height - h)
+        f0 = int(rng.integers(0, n))
+        for f in range(f0, min(f0 + int(rng.integers(1, 9)), n)):
+            clash = False
+            for tr in tracks:
+                i = np.searchsorted(tr.frames, f)
+                if i < len(tr.frames) and tr.frames[i] == f:
+                    bx = tr.box[i]
+                    clash |= not (x + w < bx[0] or x > bx[2] or y + h < bx[1] or y > bx[3])
+            if clash:
+                continue
+            xy = FALSE_POSITIVE_TEMPLATE * [w, h] + [x, y] + rng.normal(0, 0.08 * h, (17, 2))
+            conf = rng.uniform(0.05, 0.45, 17)
+            score = conf.mean() + rng.uniform(0.3, 0.6) + 1.25 * conf.max()
+            out.append((f, np.c_[xy, conf], np.array([x, y, w, h]), float(score)))
+    return out
+
+
+GOLDEN = (np.sqrt(5.0) - 1) / 2
+
+
+def simulate_video(rng: np.random.Generator, name: str, p: dict, index: int = 0) -> VideoOut:
+    """index: the video's position in the dataset; pedestrian k of video i draws its behaviour
+    kind from the Weyl sequence frac(GOLDEN * (16 i + k) + offset), stratified across videos."""
+    fps = p["fps"]
+    n = int(rng.integers(p["min_frames"], p["max_frames"] + 1))
+    cam = camera.sample_camera(rng, n, fps, p["width"], p["height"])
+    video = VideoOut(name, n, vehicle=camera.vehicle_actions(cam))
+    n_ped = int(np.clip(rng.poisson(p["pedestrians_per_video"]), 1, 12))
+    n_bys = min(int(rng.poisson(p["bystanders_per_video"])), 3)
+    for i in range(n_ped + n_bys):
+        u = (GOLDEN * (16 * index + i) + p["seed"] * GOLDEN**2) % 1.0
+        tr = simulate_pedestrian(rng, cam, n, fps, p, u, "pedestrian" if i < n_ped else "ped")
+        if tr is not None:
+            tr.num = len(video.tracks) + 1
+            video.tracks.append(tr)
+    video.false_pos = false_positives(rng, video.tracks, n, rng.poisson(p["false_positives"]),
+                                      p["width"], p["height"])
+    return video

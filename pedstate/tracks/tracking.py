@@ -1,0 +1,54 @@
+"""Detections without track ids -> tracks, by greedy box-overlap linking frame to frame.
+
+For pose output that has no tracker ids (COCO results, OpenPose, AlphaPose without
+``--pose_track``), e.g. when predicting on new video. Labels are UNKNOWN.
+"""
+
+from __future__ import annotations
+
+from collections import defaultdict
+
+import numpy as np
+
+from pedstate.tracks.alphapose import Detection
+from pedstate.tracks.matching import greedy_pairs, iou
+from pedstate.tracks.track import UNKNOWN, Track
+
+
+def link_detections(detections: list[Detection], min_iou: float = 0.3, max_gap: int = 0,
+                    video: str = "video", image_width: float = 1920.0) -> list[Track]:
+    """Link each frame's detections to the tracks alive in the previous frame(s).
+
+    A track is continued by the detection overlapping its last box most (greedy by
+    descending IoU, at least ``min_iou``); it ends after ``max_gap`` frames without one.
+    Unlinked detections start new tracks.
+
+    Example:
+        >>> kp = np.zeros((17, 3), np.float32)
+        >>> dets = [Detection(f, np.array([10 + f, 0, 30 + f, 60], np.float32), kp) for f in range(5)]
+        >>> dets += [Detection(f, np.array([500, 0, 520, 60], np.float32), kp) for f in range(2, 5)]
+        >>> [(t.track_id, len(t)) for t in link_detections(dets)]
+        [('0', 5), ('1', 3)]
+    """
+    by_frame: dict[int, list[Detection]] = defaultdict(list)
+    for d in detections:
+        by_frame[d.frame].append(d)
+    members: list[list[Detection]] = []  # per track, its detections in frame order
+    alive: list[int] = []  # indices into members
+    for frame in sorted(by_frame):
+        dets = by_frame[frame]
+        alive = [k for k in alive if frame - members[k][-1].frame <= max_gap + 1]
+        used = np.zeros(len(dets), bool)
+        if alive:
+            last = np.stack([members[k][-1].box for k in alive])
+            r, c = greedy_pairs(iou(last, np.stack([d.box for d in dets])), min_iou)
+            for k, j in zip(r, c):
+                members[alive[k]].append(dets[j])
+            used[c] = True
+        for j in np.flatnonzero(~used):
+            alive.append(len(members))
+            members.append([dets[j]])
+    return [Track(video, str(i), np.array([d.frame for d in m]), np.stack([d.keypoints for d in m]),
+                  np.stack([d.box for d in m]), np.full(len(m), UNKNOWN), np.ones(len(m), bool),
+                  image_width=image_width)
+            for i, m in enumerate(members)]
