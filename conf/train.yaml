@@ -13,6 +13,9 @@ defaults:
   - callbacks: default
   - hydra: default
   - experiment: null
+  # Sweeps live in sweeps/ (python -m pedstate.train -m sweep=ablation [preset=quick]).
+  - sweep: null
+  - preset: null
 
 task_name: train
 seed: 0
@@ -25,3 +28,11 @@ ckpt_path: null
 test: true
 # What a sweeper optimises (returned by the job).
 objective: val/balanced_accuracy
+# Draw plots and extra test metrics into the run dir (and TensorBoard) when training ends.
+plots: true
+
+# sweeps/ holds the sweep and preset groups: found from the repository root (the cwd), or
+# wherever PEDSTATE_SWEEPS points.
+hydra:
+  searchpath:
+    - file://${oc.env:PEDSTATE_SWEEPS,sweeps}

@@ -16,6 +16,7 @@ import sys
 import hydra
 from hydra.core.hydra_config import HydraConfig
 from hydra.errors import InstantiationException
+from lightning.pytorch.utilities.exceptions import MisconfigurationException, SIGTERMException
 from omegaconf import DictConfig
 from omegaconf.errors import OmegaConfBaseException
 
@@ -25,7 +26,7 @@ from pedstate.tracks.errors import InputError
 log = logging.getLogger("pedstate.train")
 # Mistakes in the user's files or overrides: one clear message, no traceback.
 # HYDRA_FULL_ERROR=1 shows the traceback anyway.
-USER_ERRORS = (InputError, ValueError, InstantiationException, OmegaConfBaseException)
+USER_ERRORS = (InputError, ValueError, InstantiationException, OmegaConfBaseException, MisconfigurationException)
 
 
 @hydra.main(version_base="1.3", config_path=CONFIG_PATH, config_name="train")
@@ -34,6 +35,8 @@ def main(cfg: DictConfig) -> float | None:
 
     try:
         return train(cfg, HydraConfig.get().overrides.task)
+    except SIGTERMException:  # a SystemExit that would exit 0: say "terminated" instead
+        sys.exit(128 + 15)
     except USER_ERRORS as err:
         if HydraConfig.get().mode.name == "MULTIRUN" or os.environ.get("HYDRA_FULL_ERROR") == "1":
             raise  # the sweep records the failed job and goes on

@@ -1,13 +1,21 @@
-# A JAAD checkout: data=jaad data.root=/path/to/JAAD [data.poses=/path/to/alphapose]
+# A JAAD checkout: data=jaad data.root=/path/to/JAAD [data.poses=/path/to/poses data.pose_format=openpose]
 _target_: pedstate.data.JaadSource
 root: ???
+# split_ids/<split>/: default | all_videos | high_visibility
 split: default
-subsets:
-  train: [train]
-  val: [val]
-  test: [test]
+# subset -> the split files it is made of, e.g. {train: [train, val], test: [test]};
+# null = {train: [train], val: [val], test: [test]}
+subsets: null
+# every N-th train video (by sorted name) becomes the val subset; needs subsets without val
+holdout_every: null
+# pose-estimator output, one entry per video (docs/data.md); null = no poses (features=box)
 poses: null
+pose_format: alphapose  # alphapose | openpose | coco
+# which frames count (train and score): occlusion at most this (none | part | full), box height floor (px)
 max_occlusion: part
 min_height: 0
+# box overlap needed to attach a pose to an annotated track
 min_iou: 0.3
+# false: count and log bad entries instead of stopping at the first one
 strict: true
+cache_dir: ${paths.cache_dir}

@@ -12,10 +12,10 @@ from pathlib import Path
 
 import numpy as np
 
-from pedstate.tracks.alphapose import read_alphapose
 from pedstate.tracks.errors import InputError
-from pedstate.tracks.jaad import read_split, read_video
+from pedstate.tracks.jaad import read_split, read_videos
 from pedstate.tracks.matching import attach_poses
+from pedstate.tracks.pose_sources import check_format, pose_videos, read_poses
 from pedstate.tracks.track import OCCLUSION, UNKNOWN, Track
 
 log = logging.getLogger(__name__)
@@ -25,60 +25,110 @@ class JaadSource:
     """Tracks of a JAAD-shaped tree, per subset.
 
     Args:
-        root: the tree holding annotations/ and split_ids/.
-        split: split_ids/<split>/ to use.
-        subsets: subset name -> the split files it is made of, e.g. {"train": ["train"]}.
-        poses: directory of AlphaPose results, one ``<video>.json`` per video; None = no poses
-            (every frame a missing pose; only the ``box`` group carries information).
-        max_occlusion: frames more occluded than this are neither trained nor scored.
+        root: the tree holding annotations/, annotations_vehicle/ and split_ids/.
+        split: split_ids/<split>/ to use (default, all_videos, high_visibility).
+        subsets: subset name -> the split files it is made of, e.g. {"train": ["train", "val"]}.
+        holdout_every: if set, every N-th video of the train subset (sorted by name, the N-th,
+            2N-th, ...) is moved to a "val" subset: the validation hold-out of the paper protocol.
+        poses: directory of pose-estimator output, one entry per video (see pose_format);
+            None = no poses (every frame a missing pose; only the ``box`` group carries information).
+        pose_format: alphapose (<video>.json), coco (<video>.json) or openpose (<video>/*_keypoints.json).
+        max_occlusion: frames more occluded than this (none < part < full) are neither trained nor scored.
         min_height: frames with a box lower than this (pixels) are neither trained nor scored.
         min_iou: box overlap needed to attach a pose to a track.
         strict: raise on bad entries; False counts and logs skips instead.
+        cache_dir: where parsed annotations are cached (None: no cache).
     """
 
     def __init__(self, root: str, split: str = "default", subsets: dict | None = None,
-                 poses: str | None = None, max_occlusion: str = "part", min_height: float = 0.0,
-                 min_iou: float = 0.3, strict: bool = True):
+                 holdout_every: int | None = None, poses: str | None = None, pose_format: str = "alphapose",
+                 max_occlusion: str = "part", min_height: float = 0.0, min_iou: float = 0.3,
+                 strict: bool = True, cache_dir: str | None = None):
         self.root = Path(root)
         self.split = split
         self.subsets = {k: list(v) for k, v in (subsets or {"train": ["train"], "val": ["val"], "test": ["test"]}).items()}
+        if holdout_every is not None and (holdout_every < 2 or "train" not in self.subsets or "val" in self.subsets):
+            raise ValueError("data.holdout_every needs an integer >= 2, a train subset and no val subset "
+                             f"(got holdout_every={holdout_every}, subsets={list(self.subsets)})")
+        self.holdout_every = holdout_every
         self.poses = Path(poses) if poses else None
+        self.pose_format = check_format(pose_format)
         if max_occlusion not in OCCLUSION:
-            raise ValueError(f"data.source.max_occlusion must be one of {list(OCCLUSION)}, got {max_occlusion!r}")
+            raise ValueError(f"data.max_occlusion must be one of {list(OCCLUSION)}, got {max_occlusion!r}")
         self.max_occlusion = OCCLUSION[max_occlusion]
         self.min_height, self.min_iou, self.strict = min_height, min_iou, strict
+        self.cache_dir = Path(cache_dir) / "jaad" if cache_dir else None
+
+    def videos(self) -> dict[str, list[str]]:
+        """Subset -> video names, hold-out applied; videos without an annotation file fail or are skipped."""
+        out = {name: [v for f in files for v in read_split(self.root, self.split, f)] for name, files in self.subsets.items()}
+        if self.holdout_every:
+            train = sorted(out["train"])
+            n = self.holdout_every
+            out["val"] = train[n - 1 :: n]
+            out["train"] = [v for i, v in enumerate(train) if i % n != n - 1]
+        for name, vids in out.items():
+            missing = [v for v in vids if not (self.root / "annotations" / f"{v}.xml").is_file()]
+            if missing and self.strict:
+                raise InputError(self.root / "split_ids" / self.split, f"{name}: {missing[0]}",
+                                 f"{len(missing)} video(s) named by the split have no annotations/<video>.xml",
+                                 "restore the annotation files, or set data.strict=false to skip those videos")
+            if missing:
+                log.warning("%s: skipping %d video(s) with no annotation file: %s", name, len(missing), missing[:5])
+                out[name] = [v for v in vids if v not in set(missing)]
+        return out
 
     def load(self) -> dict[str, list[Track]]:
         if not (self.root / "annotations").is_dir():
             raise InputError(self.root, "annotations/", "no annotation directory",
-                             "data.source.root must point at a JAAD checkout (holding annotations/ and split_ids/)")
-        out = {}
-        for name, files in self.subsets.items():
-            videos = [v for f in files for v in read_split(self.root, self.split, f)]
-            out[name] = [t for v in videos for t in self.read(v)]
-            frames = sum(int((t.labels != UNKNOWN).sum()) for t in out[name])
-            log.info("%s: %d videos, %d tracks, %d labelled frames", name, len(videos), len(out[name]), frames)
-        return out
-
-    def read(self, video: str) -> list[Track]:
-        path = self.root / "annotations" / f"{video}.xml"
-        if not path.is_file():
-            raise InputError(self.root / "split_ids" / self.split, video,
-                             f"split names video {video!r} but {path} does not exist")
-        tracks, skipped = read_video(path, strict=self.strict)
+                             "data.root must point at a JAAD checkout (holding annotations/ and split_ids/)")
+        subsets = self.videos()
+        videos = sorted({v for vids in subsets.values() for v in vids})
+        tracks, skipped = read_videos(self.root, videos, strict=self.strict, cache_dir=self.cache_dir)
         if any(skipped.values()):
-            log.warning("%s: skipped %s", path, skipped)
+            log.warning("annotations: skipped %s (data.strict=false)", skipped)
+        by_video: dict[str, list[Track]] = {v: [] for v in videos}
+        for t in tracks:
+            by_video[t.video].append(t)
         if self.poses is not None:
-            pose_file = self.poses / f"{video}.json"
-            if pose_file.is_file():
-                stats = attach_poses(tracks, read_alphapose(pose_file), self.min_iou)
-                log.debug("%s: %s", pose_file, stats)
-            else:
-                log.warning("%s: no pose file; all frames of %s carry a missing pose", pose_file, video)
+            self.attach(by_video)
         for t in tracks:
             h = t.boxes[:, 3] - t.boxes[:, 1]
             t.labels[(t.occlusion > self.max_occlusion) | (h < self.min_height)] = UNKNOWN
-        return tracks
+        out = {}
+        for name, vids in subsets.items():
+            out[name] = [t for v in vids for t in by_video[v]]
+            c = label_counts(out[name])
+            log.info("%s: %d videos, %d tracks, %d walking / %d standing labelled frames",
+                     name, len(vids), len(out[name]), c[1], c[0])
+        return out
+
+    def attach(self, by_video: dict[str, list[Track]]) -> None:
+        """Attach poses to every video's tracks; log matched / missing frames and surplus pose videos."""
+        available = pose_videos(self.poses, self.pose_format)
+        extra = sorted(available - set(by_video))
+        if extra:
+            log.warning("%s: %d pose video(s) have no annotated video in this run (ignored), e.g. %s",
+                        self.poses, len(extra), extra[:3])
+        totals = {"frames": 0, "matched": 0, "missing": 0, "detections": 0, "unused_detections": 0}
+        skips: dict | None = None if self.strict else {}
+        no_pose = []
+        for video, tracks in by_video.items():
+            detections = read_poses(self.poses, video, self.pose_format, skips) if video in available else None
+            if detections is None:
+                no_pose.append(video)
+                detections = []
+            for k, v in attach_poses(tracks, detections, self.min_iou).items():
+                totals[k] += v
+        if no_pose:
+            log.warning("%s: %d of %d videos have no %s poses; their frames carry a missing pose",
+                        self.poses, len(no_pose), len(by_video), self.pose_format)
+        if skips:
+            log.warning("%s: skipped bad pose entries %s (data.strict=false)", self.poses, skips)
+        log.info("poses (%s): %d of %d frames matched (%.1f%%), %d missing; %d of %d detections unused",
+                 self.pose_format, totals["matched"], totals["frames"], 100 * totals["matched"] / max(totals["frames"], 1),
+                 totals["missing"], totals["unused_detections"], totals["detections"])
+        self.pose_stats = totals
 
 
 class SyntheticSource:

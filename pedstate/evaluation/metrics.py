@@ -139,11 +139,16 @@ def _metrics(p: np.ndarray, y: np.ndarray, threshold: float) -> dict:
 
 
 def scored_frames(preds: list[TrackPrediction]) -> dict[str, np.ndarray]:
-    """All scored frames of all tracks, concatenated: p, y, height, occlusion."""
+    """All scored frames of all tracks, concatenated: p, y, height, occlusion (None where unknown)."""
     keep = [pr.labels >= 0 for pr in preds]
-    cat = lambda f: np.concatenate([f(pr)[k] for pr, k in zip(preds, keep)]) if preds else np.zeros(0)  # noqa: E731
-    return {"p": cat(lambda pr: pr.p_walking), "y": cat(lambda pr: pr.labels).astype(np.int64),
-            "height": cat(lambda pr: pr.height), "occlusion": cat(lambda pr: pr.occlusion).astype(np.int64)}
+
+    def cat(name):
+        if not preds or any(getattr(pr, name) is None for pr in preds):
+            return None if preds else np.zeros(0)
+        return np.concatenate([getattr(pr, name)[k] for pr, k in zip(preds, keep)])
+
+    return {"p": cat("p_walking"), "y": cat("labels").astype(np.int64), "height": cat("height"),
+            "occlusion": cat("occlusion")}
 
 
 def evaluate_predictions(preds: list[TrackPrediction], majority_class: int = 1, threshold: float = 0.5,
@@ -162,6 +167,6 @@ def evaluate_predictions(preds: list[TrackPrediction], majority_class: int = 1, 
         "ece": expected_calibration_error(f["p"], f["y"], bins),
         "transition_latency_frames": transition_latency(preds, threshold),
         "flicker": flicker(preds, threshold),
-        "slices": sliced_metrics(f["p"], f["y"], f["height"], f["occlusion"], threshold),
         "threshold": threshold,
-    }
+    } | ({} if f["height"] is None else
+         {"slices": sliced_metrics(f["p"], f["y"], f["height"], f["occlusion"], threshold)})

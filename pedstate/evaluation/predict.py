@@ -26,8 +26,8 @@ class TrackPrediction:
     frames: np.ndarray
     p_walking: np.ndarray
     labels: np.ndarray  # 1 walking, 0 standing, -1 not scored
-    height: np.ndarray  # box height, pixels
-    occlusion: np.ndarray  # 0 none, 1 part, 2 full
+    height: np.ndarray | None  # box height, pixels (None: not known)
+    occlusion: np.ndarray | None  # 0 none, 1 part, 2 full
 
 
 @torch.no_grad()

@@ -5,7 +5,7 @@ Embedding groups (each gets its own Linear -> BatchNorm -> tanh in the model):
   distance       left/right separations (12), plus their time differences    12 (+12)
   angle          static angles, sin/cos                                       32
   angle_dynamic  wrapped time differences of the 16 raw angles                16
-  box            the bounding-box track alone                                  5
+  box            the bounding-box track alone, with the ego-vehicle state     45
 ``dynamic=False`` drops the time differences inside ``distance`` and the
 ``angle_dynamic`` group (the paper's "without dynamic" ablation).
 """
@@ -17,6 +17,7 @@ from dataclasses import dataclass, field
 import numpy as np
 
 from pedstate.features import pose
+from pedstate.features.box import DIM as BOX_DIM
 from pedstate.features.box import box_features
 from pedstate.tracks.track import Track
 
@@ -52,30 +53,70 @@ class FeatureConfig:
 
 def group_dims(cfg: FeatureConfig) -> dict[str, int]:
     dims = {"position": 20, "distance": 24 if cfg.dynamic else 12, "angle": 32,
-            "angle_dynamic": 16, "box": 5}
+            "angle_dynamic": 16, "box": BOX_DIM}
     return {g: dims[g] for g in cfg.groups}
 
 
 def extract(track: Track, cfg: FeatureConfig) -> dict[str, np.ndarray]:
     """All configured groups for one track: name -> (T, d) float32, finite."""
+    return extract_many([track], cfg)[0]
+
+
+def extract_many(tracks: list[Track], cfg: FeatureConfig, block: int = 4096) -> list[dict[str, np.ndarray]]:
+    """``extract`` of each track, the same numbers, computed over ~``block`` frames at a time.
+
+    Short tracks are laid end to end (time differences restart at each track's first frame),
+    so a dataset of JAAD-length tracks costs a few NumPy calls per block instead of per
+    track, on arrays small enough to stay in cache.
+    """
+    out: list[dict[str, np.ndarray]] = []
+    for chunk in _blocks(tracks, block):
+        ends = np.cumsum([len(t) for t in chunk])
+        starts = ends - [len(t) for t in chunk]
+        pose_feats = {}
+        if any(g in POSE_GROUPS for g in cfg.groups):
+            kp = np.concatenate([t.keypoints for t in chunk])
+            mask = np.concatenate([t.pose_mask for t in chunk])
+            first = np.zeros(len(kp), bool)
+            first[starts[starts < len(kp)]] = True  # an empty last track starts nothing
+            pose_feats = _pose_groups(kp, mask, first, cfg)
+        for s, e, t in zip(starts, ends, chunk):
+            feats = {g: x[s:e] for g, x in pose_feats.items()}
+            if "box" in cfg.groups:
+                feats["box"] = box_features(t.boxes, t.ego, t.image_width)
+            out.append({g: feats[g] for g in cfg.groups})
+    return out
+
+
+def _blocks(tracks: list[Track], block: int):
+    chunk, n = [], 0
+    for t in tracks:
+        if chunk and n + len(t) > block:
+            yield chunk
+            chunk, n = [], 0
+        chunk.append(t)
+        n += len(t)
+    if chunk:
+        yield chunk
+
+
+def _pose_groups(kp: np.ndarray, pose_mask: np.ndarray, first: np.ndarray, cfg: FeatureConfig) -> dict:
+    """The pose groups of frames laid end to end; ``first`` marks each track's first frame."""
     out = {}
-    if any(g in POSE_GROUPS for g in cfg.groups):
-        kp = track.keypoints
-        valid = pose.valid_joints(kp, cfg.conf_threshold) & track.pose_mask[:, None]
-        H = pose.pose_height(kp, valid)
-        if "position" in cfg.groups:
-            out["position"] = pose.position(kp, valid, H)
-        if "distance" in cfg.groups:
-            d, ok = pose.distance(kp, valid, H)
-            if cfg.dynamic:
-                d = np.concatenate([d, pose.time_diff(d, ok)], axis=1)
-            out["distance"] = d
-        if "angle" in cfg.groups or "angle_dynamic" in cfg.groups:
-            ang, ok = pose.angles(kp, valid)
-            if "angle" in cfg.groups:
-                out["angle"] = pose.encode_angles(ang, ok)
-            if "angle_dynamic" in cfg.groups:
-                out["angle_dynamic"] = pose.time_diff(ang, ok, angular=True)
-    if "box" in cfg.groups:
-        out["box"] = box_features(track.boxes)
-    return {g: out[g] for g in cfg.groups}
+    x, y, conf = pose.planar(kp)
+    v = (conf >= cfg.conf_threshold) & pose_mask  # = valid_joints & pose_mask, joint-major
+    H = pose.pose_height_rows(y, v)
+    if "position" in cfg.groups:
+        out["position"] = pose.position_rows(x, y, v, H)
+    if "distance" in cfg.groups:
+        d, ok = pose.distance_rows(x, y, v, H)
+        if cfg.dynamic:
+            d = np.concatenate([d, pose.time_diff(d, ok, axis=1, first=first)])
+        out["distance"] = d
+    if "angle" in cfg.groups or "angle_dynamic" in cfg.groups:
+        ang, ok = pose.angles_rows(x, y, v)
+        if "angle" in cfg.groups:
+            out["angle"] = pose.encode_angles(ang, ok, axis=0)
+        if "angle_dynamic" in cfg.groups:
+            out["angle_dynamic"] = pose.time_diff(ang, ok, angular=True, axis=1, first=first)
+    return {g: pose.rows_to_frames(x) for g, x in out.items()}

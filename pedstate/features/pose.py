@@ -32,16 +32,32 @@ def valid_joints(kp: np.ndarray, conf_threshold: float) -> np.ndarray:
     return kp[..., 2] >= conf_threshold
 
 
-# Speed: the functions below gather the joints they need joint-major, as (k, T) rows, so
-# NumPy's inner loops run along time instead of over 2-long coordinate axes (3-4x faster).
-def _coords(kp: np.ndarray, joints) -> tuple[np.ndarray, np.ndarray]:
-    j = np.asarray(joints)
-    return kp[:, j, 0].T, kp[:, j, 1].T
+# Speed: each public function below is a thin wrapper over a joint-major twin (``*_rows``)
+# that takes x, y, valid as (17, T) C-contiguous rows and returns (d, T) rows, so NumPy's
+# loops run along time instead of over 2-long coordinate axes, and joint gathers are row
+# copies. ``extract`` transposes once per track and stays joint-major until the end.
+def planar(kp: np.ndarray) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
+    """(T, 17, 3) keypoints -> x, y, confidence, each (17, T) C-contiguous."""
+    return tuple(np.ascontiguousarray(kp[..., c].T) for c in range(3))
+
+
+def _rows(kp: np.ndarray, valid: np.ndarray):
+    x, y, _ = planar(kp)
+    return x, y, np.ascontiguousarray(valid.T)
+
+
+def rows_to_frames(x: np.ndarray) -> np.ndarray:
+    """(d, T) joint-major -> (T, d) C-contiguous."""
+    return np.ascontiguousarray(x.T)
 
 
 def pose_height(kp: np.ndarray, valid: np.ndarray) -> np.ndarray:
     """H: height of the box spanned by the valid keypoints, (T,), floored at 1 px."""
-    y, v = np.ascontiguousarray(kp[..., 1].T), np.ascontiguousarray(valid.T)
+    _, y, v = _rows(kp, valid)
+    return pose_height_rows(y, v)
+
+
+def pose_height_rows(y, v):
     top = np.where(v, y, np.inf).min(axis=0)
     bottom = np.where(v, y, -np.inf).max(axis=0)
     h = np.where(np.count_nonzero(v, axis=0) >= 2, bottom - top, 0.0)
@@ -57,28 +73,35 @@ def neck(kp: np.ndarray, valid: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
 
 def position(kp: np.ndarray, valid: np.ndarray, H: np.ndarray) -> np.ndarray:
     """Arm and leg joints relative to the neck, divided by H: (T, 20)."""
-    origin, ok = neck(kp, valid)
-    keep = (valid[:, LIMB_JOINTS] & ok[:, None]).T
-    rel = np.empty((len(kp), len(LIMB_JOINTS), 2), np.float32)
-    for c, v in enumerate(_coords(kp, LIMB_JOINTS)):
-        rel[:, :, c] = ((v - origin[:, c]) / H * keep).T
-    return rel.reshape(len(kp), -1)
+    return rows_to_frames(position_rows(*_rows(kp, valid), H))
+
+
+def position_rows(x, y, v, H):
+    ls, rs = J["l_shoulder"], J["r_shoulder"]
+    keep = v[LIMB_JOINTS] & (v[ls] & v[rs])
+    out = np.empty((len(LIMB_JOINTS), 2, x.shape[1]), np.float32)  # rows x0, y0, x1, y1, ...
+    for c, p in enumerate((x, y)):
+        np.divide(p[LIMB_JOINTS] - 0.5 * (p[ls] + p[rs]), H, out=out[:, c])
+        out[:, c] *= keep
+    return out.reshape(-1, x.shape[1])
 
 
 def distance(kp: np.ndarray, valid: np.ndarray, H: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
     """Left/right separations |d| / hip width, dx / H, dy / H per pair (T, 12), and validity."""
+    d, ok = distance_rows(*_rows(kp, valid), H)
+    return rows_to_frames(d), rows_to_frames(ok)
+
+
+def distance_rows(x, y, v, H):
     a, b = np.array(PAIRS).T
-    (xa, ya), (xb, yb) = _coords(kp, a), _coords(kp, b)
-    dx, dy = xa - xb, ya - yb
-    ok = (valid[:, a] & valid[:, b]).T
+    dx, dy = x[a] - x[b], y[a] - y[b]
     lh, rh = J["l_hip"], J["r_hip"]
-    hips_ok = valid[:, lh] & valid[:, rh]
-    hx, hy = kp[:, lh, 0] - kp[:, rh, 0], kp[:, lh, 1] - kp[:, rh, 1]
-    hip_w = np.maximum(np.where(hips_ok, np.sqrt(hx * hx + hy * hy), 0.0), HIP_FLOOR * H)
+    hx, hy = x[lh] - x[rh], y[lh] - y[rh]
+    hip_w = np.maximum(np.where(v[lh] & v[rh], np.sqrt(hx * hx + hy * hy), 0.0), HIP_FLOOR * H)
     out = np.concatenate([np.sqrt(dx * dx + dy * dy) / hip_w, dx / H, dy / H])
-    ok = np.tile(ok, (3, 1))
+    ok = np.tile(v[a] & v[b], (3, 1))
     out *= ok
-    return np.ascontiguousarray(out.T, np.float32), ok.T
+    return out.astype(np.float32, copy=False), ok
 
 
 def angles(kp: np.ndarray, valid: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
@@ -88,46 +111,61 @@ def angles(kp: np.ndarray, valid: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
     thigh, shank), 4 cross-limb point-pair angles. Image y points down, so angles are
     taken with -dy to keep the usual counter-clockwise sense.
     """
+    ang, ok = angles_rows(*_rows(kp, valid))
+    return rows_to_frames(ang), rows_to_frames(ok)
+
+
+def angles_rows(x, y, v):
     def seg(pairs):
         a, b = np.array(pairs).T
-        (xa, ya), (xb, yb) = _coords(kp, a), _coords(kp, b)
-        return np.arctan2(-(yb - ya), xb - xa), (valid[:, a] & valid[:, b]).T
+        return np.arctan2(-(y[b] - y[a]), x[b] - x[a]), v[a] & v[b]
 
     s, s_ok = seg(SEGMENTS)
-    diff = wrap(s[:4] - s[4:])
     c, c_ok = seg(CROSS)
-    ang = np.concatenate([s, diff, c])
+    ang = np.concatenate([s, wrap(s[:4] - s[4:]), c])
     ok = np.concatenate([s_ok, s_ok[:4] & s_ok[4:], c_ok])
-    return np.ascontiguousarray(np.where(ok, ang, 0.0).T), np.ascontiguousarray(ok.T)
+    return np.where(ok, ang, 0.0), ok
 
 
-def encode_angles(ang: np.ndarray, ok: np.ndarray) -> np.ndarray:
+def encode_angles(ang: np.ndarray, ok: np.ndarray, axis: int = 1) -> np.ndarray:
     """sin/cos so nothing jumps at +-pi; a missing angle is (0, 0), not a real direction."""
-    return np.concatenate([np.sin(ang) * ok, np.cos(ang) * ok], axis=1).astype(np.float32)
+    keep = ok.astype(ang.dtype)  # a float mask multiplies 3x faster than a bool one, same result
+    return np.concatenate([np.sin(ang) * keep, np.cos(ang) * keep], axis=axis).astype(np.float32, copy=False)
 
 
 def wrap(a: np.ndarray) -> np.ndarray:
-    """(a + pi) mod 2pi - pi, as ``%`` computes it, but with fmod (3x faster than ``%``)."""
+    """(a + pi) mod 2pi - pi, bit for bit as ``%`` computes it, 3-10x faster.
+
+    ``%`` is fmod plus a sign fix; for r = a + pi in [-2pi, 4pi) (differences of two
+    angles always are) fmod is an exact subtraction of 2pi (Sterbenz), so two masked
+    subtractions give the same bits without calling fmod.
+    """
     pi, two_pi = np.asarray(np.pi, a.dtype), np.asarray(2 * np.pi, a.dtype)
-    r = np.fmod(a + pi, two_pi)
-    r += np.where(r < 0, two_pi, 0)
+    r = np.asarray(a + pi)
+    if r.size and not (r.min() >= -two_pi and r.max() < 2 * two_pi):
+        r = np.fmod(r, two_pi)
+    else:
+        np.subtract(r, two_pi, out=r, where=r >= two_pi)
+    np.add(r, two_pi, out=r, where=r < 0)
     return r - pi
 
 
-def time_diff(x: np.ndarray, ok: np.ndarray | None = None, angular: bool = False,
+def time_diff(x: np.ndarray, ok: np.ndarray | None = None, angular: bool = False, axis: int = 0,
               first: np.ndarray | None = None) -> np.ndarray:
-    """Causal first difference x_t - x_{t-1}; 0 at t=0 and where either end is missing.
+    """Causal first difference x_t - x_{t-1} along ``axis``; 0 at t=0 and where either end is missing.
 
-    ``first`` (T,) bool marks rows that start a track when x holds several tracks end to end.
+    ``first`` (T,) bool marks steps that start a new track when x holds tracks end to end.
     """
+    x = np.moveaxis(x, axis, 0)
     d = np.zeros_like(x)
     d[1:] = x[1:] - x[:-1]
     if angular:
         d = wrap(d)
     if ok is not None or first is not None:
-        both = np.zeros(x.shape if ok is None else ok.shape, bool)
-        both[1:] = True if ok is None else ok[1:] & ok[:-1]
+        ok = np.moveaxis(ok, axis, 0) if ok is not None else np.ones(x.shape, bool)
+        both = np.zeros_like(ok)
+        both[1:] = ok[1:] & ok[:-1]
         if first is not None:
             both[first] = False
         d *= both
-    return d.astype(np.float32)
+    return np.moveaxis(d.astype(np.float32, copy=False), 0, axis)

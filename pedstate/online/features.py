@@ -1,10 +1,11 @@
 """Feature groups one frame at a time for N tracks, equal to ``features.extract`` on whole tracks.
 
-Static features are frame-local, so the functions of ``features.pose`` run on the N current
-rows as if they were N frames. Dynamic features need the previous observation of each track:
-its 12 distance features and 16 raw angles with their validity, kept per slot here. The
-difference is taken by ``pose.time_diff`` itself on the (previous, current) pair, so the
-online and batch definitions cannot drift apart. Box features come from ``BoxStream``.
+Static features are frame-local, so the joint-major functions of ``features.pose`` (the ones
+``extract`` uses) run on the N current rows as if they were N frames. Dynamic features need the
+previous observation of each track: its 12 distance features and 16 raw angles with their
+validity, kept per slot here; the difference is ``pose.time_diff`` itself on the (previous,
+current) pair, so the online and batch definitions cannot drift apart. Box features come from
+``BoxStream``.
 """
 
 from __future__ import annotations
@@ -18,75 +19,71 @@ from pedstate.features.groups import POSE_GROUPS, group_dims
 
 
 class FeatureStream:
-    """Per-slot feature history; ``step`` returns {group: (N, d) float32} in config order.
+    """Per-slot feature history; ``step`` returns the groups side by side, (N, D) float32.
 
     Example:
         >>> kp = np.random.default_rng(0).uniform(0, 100, (5, 17, 3)).astype(np.float32)
         >>> kp[..., 2] = 0.9
         >>> ang, ok = pose.angles(kp, pose.valid_joints(kp, 0.2))
-        >>> fs = FeatureStream(FeatureConfig(), capacity=1)
+        >>> fs = FeatureStream(FeatureConfig(groups=["angle_dynamic"]), capacity=1)
         >>> rows = [fs.step(kp[t:t + 1], None, np.array([t == 0]), np.array([0])) for t in range(5)]
-        >>> online = np.concatenate([r["angle_dynamic"] for r in rows])
-        >>> bool(np.allclose(online, pose.time_diff(ang, ok, angular=True), atol=1e-6))
+        >>> bool(np.allclose(np.concatenate(rows), pose.time_diff(ang, ok, angular=True), atol=1e-6))
         True
     """
 
-    def __init__(self, cfg: FeatureConfig, capacity: int):
+    def __init__(self, cfg: FeatureConfig, capacity: int, groups: list[str] | None = None):
         self.cfg = cfg
-        self.dims = group_dims(cfg)
-        self.pose = any(g in POSE_GROUPS for g in cfg.groups)
-        self.dyn_dist = cfg.dynamic and "distance" in cfg.groups
-        self.dyn_ang = "angle_dynamic" in cfg.groups
-        self.need_angles = self.dyn_ang or "angle" in cfg.groups
-        self.box = BoxStream(capacity) if "box" in cfg.groups else None
+        self.groups = list(groups or cfg.groups)
+        dims = group_dims(cfg)
+        self.dims = {g: dims[g] for g in self.groups}
+        self.pose = any(g in POSE_GROUPS for g in self.groups)
+        self.dyn_dist = cfg.dynamic and "distance" in self.groups
+        self.box = BoxStream(capacity) if "box" in self.groups else None
         self.capacity = 0
-        self.prev_dist = np.zeros((0, 12), np.float32)
-        self.prev_dist_ok = np.zeros((0, 12), bool)
-        self.prev_ang = np.zeros((0, 16), np.float32)
-        self.prev_ang_ok = np.zeros((0, 16), bool)
+        self.prev = {k: np.zeros((0, d), np.float32) for k, d in (("dist", 12), ("ang", 16))}
+        self.prev_ok = {k: np.zeros((0, d), bool) for k, d in (("dist", 12), ("ang", 16))}
         self.resize(capacity)
 
     def resize(self, n: int) -> None:
         """Grow to n slots; a slot's history is ignored until its track's first step (``new``)."""
         if n <= self.capacity:
             return
-        grow = lambda a: np.concatenate([a, np.zeros((n - len(a), *a.shape[1:]), a.dtype)])  # noqa: E731
-        self.prev_dist, self.prev_dist_ok = grow(self.prev_dist), grow(self.prev_dist_ok)
-        self.prev_ang, self.prev_ang_ok = grow(self.prev_ang), grow(self.prev_ang_ok)
+        grow = lambda a: np.concatenate([a, np.zeros((n - len(a), a.shape[1]), a.dtype)])  # noqa: E731
+        self.prev = {k: grow(a) for k, a in self.prev.items()}
+        self.prev_ok = {k: grow(a) for k, a in self.prev_ok.items()}
         if self.box is not None:
             self.box.resize(n)
         self.capacity = n
 
-    def step(self, keypoints: np.ndarray | None, boxes: np.ndarray | None, new: np.ndarray,
-             slots: np.ndarray) -> dict[str, np.ndarray]:
-        """keypoints (N, 17, 3) (conf 0 = missing joint), boxes (N, 4) xyxy, new (N,) bool, slots (N,)."""
-        out = {}
+    def step(self, keypoints: np.ndarray | None, boxes: np.ndarray | None, new: np.ndarray, slots: np.ndarray,
+             ego: np.ndarray | None = None) -> np.ndarray:
+        """keypoints (N, 17, 3) (conf 0 = missing joint), boxes (N, 4) xyxy, new (N,) bool, slots (N,),
+        ego (N,) ego-vehicle codes or None -> (N, D), the groups in ``self.groups`` order."""
+        rows = {}  # joint-major (d, N) like extract's, transposed once at the end
         if self.pose:
-            kp = keypoints
-            valid = pose.valid_joints(kp, self.cfg.conf_threshold)
-            H = pose.pose_height(kp, valid)
+            x, y, conf = pose.planar(keypoints)
+            v = conf >= self.cfg.conf_threshold
+            H = pose.pose_height_rows(y, v)
             if "position" in self.dims:
-                out["position"] = pose.position(kp, valid, H)
+                rows["position"] = pose.position_rows(x, y, v, H)
             if "distance" in self.dims:
-                d, ok = pose.distance(kp, valid, H)
-                if self.dyn_dist:
-                    d = np.concatenate([d, self._diff(d, ok, new, slots, self.prev_dist, self.prev_dist_ok)], axis=1)
-                out["distance"] = d
-            if self.need_angles:
-                ang, ok = pose.angles(kp, valid)
+                d, ok = pose.distance_rows(x, y, v, H)
+                rows["distance"] = np.concatenate([d, self._diff("dist", d, ok, new, slots)]) if self.dyn_dist else d
+            if "angle" in self.dims or "angle_dynamic" in self.dims:
+                ang, ok = pose.angles_rows(x, y, v)
                 if "angle" in self.dims:
-                    out["angle"] = pose.encode_angles(ang, ok)
-                if self.dyn_ang:
-                    out["angle_dynamic"] = self._diff(ang, ok, new, slots, self.prev_ang, self.prev_ang_ok,
-                                                      angular=True)
+                    rows["angle"] = pose.encode_angles(ang, ok, axis=0)
+                if "angle_dynamic" in self.dims:
+                    rows["angle_dynamic"] = self._diff("ang", ang, ok, new, slots, angular=True)
         if self.box is not None:
-            out["box"] = self.box.step(boxes, new, slots)
-        return {g: out[g] for g in self.dims}
+            rows["box"] = self.box.step(boxes, new, slots, ego).T
+        out = np.concatenate([rows[g] for g in self.groups]).T
+        return np.ascontiguousarray(out, np.float32)
 
-    @staticmethod
-    def _diff(x, ok, new, slots, prev, prev_ok, angular=False) -> np.ndarray:
-        """``pose.time_diff`` on the (previous, current) pair; a new track has no previous frame."""
-        prev_ok_rows = prev_ok[slots] & ~new[:, None]
-        d = pose.time_diff(np.stack([prev[slots], x]), np.stack([prev_ok_rows, ok]), angular=angular)[1]
-        prev[slots], prev_ok[slots] = x, ok
+    def _diff(self, key, x, ok, new, slots, angular=False) -> np.ndarray:
+        """``pose.time_diff`` on the (previous, current) pair, (d, N); a new track has no previous frame."""
+        prev, prev_ok = self.prev[key], self.prev_ok[key]
+        before_ok = prev_ok[slots].T & ~new
+        d = pose.time_diff(np.stack([prev[slots].T, x]), np.stack([before_ok, ok]), angular=angular)[1]
+        prev[slots], prev_ok[slots] = x.T, ok.T
         return d

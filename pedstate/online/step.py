@@ -34,6 +34,7 @@ class StepModule(nn.Module):
         self.dims = list(net.config.group_dims.values())
         self.layers, self.hidden = net.config.num_layers, net.config.hidden_size
         self.lstm = net.config.rnn == "lstm"
+        self.eval()  # so that exporting (which restores the mode it found) leaves the net in eval
 
     def forward(self, x: torch.Tensor, state: torch.Tensor) -> tuple[torch.Tensor, torch.Tensor]:
         # Eval mode, every row real: GroupEmbedding's masked gather reduces to this.
@@ -91,3 +92,20 @@ def fold_weights(net: MotionStateNet) -> dict[str, np.ndarray]:
     out["head_w"] = sd["head.weight"][1] - sd["head.weight"][0]
     out["head_b"] = np.array(sd["head.bias"][1] - sd["head.bias"][0])
     return {k: np.ascontiguousarray(v, np.float32) for k, v in out.items()}
+
+
+def to_onnx(net: MotionStateNet, opset: int = 17) -> bytes:
+    """The single-step ONNX graph: inputs features (N, D), state (N, S); outputs p_walking (N,), state_out."""
+    import io
+    import warnings
+
+    step = StepModule(net)
+    dummy = (torch.zeros(2, sum(step.dims)), torch.zeros(2, state_size(net.hparams())))
+    buf = io.BytesIO()
+    axes = {"features": {0: "n"}, "state": {0: "n"}, "p_walking": {0: "n"}, "state_out": {0: "n"}}
+    # The TorchScript exporter: the dynamo one needs onnxscript, which deploy does not install.
+    with warnings.catch_warnings():  # the tracer's notes on nn.GRU's shape checks, constant here
+        warnings.simplefilter("ignore")
+        torch.onnx.export(step, dummy, buf, dynamo=False, opset_version=opset, input_names=["features", "state"],
+                          output_names=["p_walking", "state_out"], dynamic_axes=axes)
+    return buf.getvalue()

@@ -98,11 +98,12 @@ def _segment(rng, name, t, fps):
 
 
 def arm_activities(rng: np.random.Generator, t: np.ndarray, fps: float, standing: np.ndarray,
-                   busy_walker: float = 1.0) -> dict:
+                   busy_walker: float = 1.0, force: str | None = None) -> dict:
     """Arm channels over a track, given a per-frame standing flag (planned, not the label).
 
     Returns sh_flex, sh_abd, sh_rot, elbow (T,2) radians, swing_gain (T,2), head_pitch (T,),
-    gesture (T,) object array of JAAD hand_gesture values.
+    gesture (T,) object array of JAAD hand_gesture values. force: one activity for all
+    standing segments (used for figures).
     """
     T = len(t)
     bounds = [0]
@@ -120,6 +121,7 @@ def arm_activities(rng: np.random.Generator, t: np.ndarray, fps: float, standing
     for lo, hi in zip(bounds[:-1], bounds[1:]):
         walk_table = WALK_P if rng.random() < busy_walker else {"rest": 1}
         name = _choice(rng, STAND_P if standing[lo] else walk_table)
+        name = force if (force and standing[lo]) else name
         b, o, g, h, ges = _segment(rng, name, t, fps)
         win = signals.min_jerk((t - t[lo]) / 0.5) * (1 - signals.min_jerk((t - t[hi - 1]) / 0.5 + 1))
         osc += o * win[:, None, None]

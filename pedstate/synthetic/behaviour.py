@@ -17,7 +17,7 @@ from __future__ import annotations
 import numpy as np
 
 from pedstate.synthetic import arms, gait, signals, standing
-from pedstate.synthetic.skeleton import Body, forward_kinematics
+from pedstate.synthetic.skeleton import Body, forward_kinematics, leg_points, pelvis_rotation
 
 KINDS = ("walk", "stand", "walk_stand", "stand_walk", "walk_stand_walk", "stand_walk_stand")
 WALK_LABEL_THRESHOLD = 0.35
@@ -64,8 +64,22 @@ def sample_style(rng: np.random.Generator) -> dict:
     }  # fmt: skip
 
 
+def _footlock(body: Body, ch: dict, shift: np.ndarray) -> np.ndarray:
+    """Per-frame pelvis displacement (T-1, 2) in the body frame that keeps the weight-bearing
+    heel/toe point still on the ground: minus that point's motion relative to the pelvis. The
+    walking speed then emerges from cadence x leg geometry, as in real gait, with no skating."""
+    T = len(shift)
+    legs = leg_points(body, ch, pelvis_rotation(ch, np.zeros(T)))
+    feet = np.stack([legs[0][3], legs[0][4], legs[1][3], legs[1][4]], 1)[..., :2] + shift[:, None]
+    z = np.stack([legs[0][3], legs[0][4], legs[1][3], legs[1][4]], 1)[..., 2]
+    low = np.where(np.repeat(ch["contact"], 2, axis=1), z, np.inf).argmin(1)[:-1]
+    rows = np.arange(T - 1)
+    return -(feet[rows + 1, low] - feet[rows, low])
+
+
 def simulate_person(rng: np.random.Generator, T: int, fps: float, body: Body, speed: float,
-                    heading: float, start_xy, kind: str, style: dict | None = None) -> dict:
+                    heading: float, start_xy, kind: str, style: dict | None = None,
+                    arm_activity: str | None = None) -> dict:
     """3D motion of one pedestrian over T frames.
 
     Returns the forward-kinematics output (coco, extra, head_fwd, body_fwd in world metres) plus
@@ -77,15 +91,12 @@ def simulate_person(rng: np.random.Generator, T: int, fps: float, body: Body, sp
     leg = body.thigh + body.shank + body.ankle
     v = speed * a
     phase = gait.gait_phase(v, leg, fps, rng.uniform(0, 1))
-    walk = gait.leg_angles(phase, speed, leg, style)
     pel = gait.pelvis_and_trunk(phase, v)
     st = standing.standing_posture(rng, t, leg, style)
     A = a[:, None]
     ch = {
-        "hip_flex": (1 - A) * st["hip_flex"] + A * walk["hip"],
-        "knee": (1 - A) * st["knee"] + A * walk["knee"],
-        "ankle": (1 - A) * st["ankle"] + A * walk["ankle"],
-        "hip_abd": (1 - A) * st["hip_abd"] + A * np.deg2rad(rng.uniform(1.0, 4.0)),
+        "hip_abd": (1 - A) * st["hip_abd"]
+        + A * (np.deg2rad(rng.uniform(1.0, 4.0)) + np.stack([-pel["sway_y"], pel["sway_y"]], 1) / leg),
         "pelvis_rot": (1 - a) * st["pelvis_rot"] + pel["pelvis_rot"],
         "pelvis_obl": (1 - a) * st["pelvis_obl"] + pel["pelvis_obl"],
         "trunk_lean": (1 - a) * st["trunk_lean"] + a * pel["trunk_lean"],
@@ -94,7 +105,7 @@ def simulate_person(rng: np.random.Generator, T: int, fps: float, body: Body, sp
     }  # fmt: skip
     hs = standing.head_turns(rng, t, 40.0, rng.uniform(1.5, 5.0))
     hw = standing.head_turns(rng, t, 15.0, rng.uniform(2.0, 8.0))
-    ar = arms.arm_activities(rng, t, fps, a < 0.5, style["busy_walker"])
+    ar = arms.arm_activities(rng, t, fps, a < 0.5, style["busy_walker"], arm_activity)
     ch["head_yaw"] = (1 - a) * hs["head_yaw"] + a * hw["head_yaw"]
     ch["head_pitch"] = (1 - a) * hs["head_pitch"] + a * hw["head_pitch"] + ar["head_pitch"]
     sw = gait.arm_swing(phase, v, style["arm_gain"])
@@ -104,16 +115,33 @@ def simulate_person(rng: np.random.Generator, T: int, fps: float, body: Body, sp
     # heading: slow drift while walking; standers face their own way and turn in place
     drift = np.deg2rad(rng.uniform(0, 6)) * signals.lowfreq_noise(rng, t, 0.02, 0.15)[:, 0]
     offset = rng.normal(0, np.deg2rad(35)) if kind != "walk" else 0.0
-    psi_walk = heading + drift
-    ch["heading"] = psi_walk + (1 - a) * (offset + st["heading_delta"])
-    step = v / fps
-    travel = np.cumsum(np.stack([step * np.cos(psi_walk), step * np.sin(psi_walk)], 1), 0) - np.stack(
-        [step * np.cos(psi_walk), step * np.sin(psi_walk)], 1)  # position at frame start
+    ch["heading"] = heading + drift + (1 - a) * (offset + st["heading_delta"])
+    # progression: the foot on the ground does not slide (see _footlock); the hip range is
+    # rescaled until the resulting steady speed matches the person's walking speed
     shift = (1 - A) * st["shift"] + A * np.stack([0 * a, pel["sway_y"]], 1)
+    stance = np.stack([((phase + 0.5) % 1.0) < 0.62, (phase % 1.0) < 0.62], 1)
+    ch["contact"] = stance | (a < 0.3)[:, None]
+    steady = a[:-1] > 0.9
+    gain = style["hip_gain"]
+    for _ in range(3):  # usually converges in two passes
+        walk = gait.leg_angles(phase, speed, leg, dict(style, hip_gain=gain))
+        for name, w in (("hip_flex", "hip"), ("knee", "knee"), ("ankle", "ankle")):
+            ch[name] = (1 - A) * st[name] + A * walk[w]
+        d = _footlock(body, ch, shift)
+        if steady.sum() < fps:
+            break
+        ratio = speed / max(d[steady, 0].mean() * fps, 1e-3)
+        if abs(ratio - 1) < 0.03:
+            break
+        gain *= float(np.clip(ratio, 0.7, 1.4))
+    psi = ch["heading"][:-1]
+    c, s = np.cos(psi), np.sin(psi)
+    d_w = np.stack([c * d[:, 0] - s * d[:, 1], s * d[:, 0] + c * d[:, 1]], 1)
+    travel = np.concatenate([np.zeros((1, 2)), np.cumsum(d_w, 0)])
     c, s = np.cos(ch["heading"]), np.sin(ch["heading"])
     shift_w = np.stack([c * shift[:, 0] - s * shift[:, 1], s * shift[:, 0] + c * shift[:, 1]], 1)
     ch["root"] = np.asarray(start_xy, float)[None] + travel + shift_w
     out = forward_kinematics(body, ch)
     out.update(a=a, label=(a > WALK_LABEL_THRESHOLD).astype(np.int8), gesture=ar["gesture"],
-               speed=v, heading=ch["heading"])
+               speed=np.r_[np.linalg.norm(d_w, axis=1), 0.0] * fps, heading=ch["heading"])
     return out

@@ -22,14 +22,14 @@ import numpy as np
 
 from pedstate.synthetic import scene, writer
 
-GENERATOR_VERSION = "1"
+GENERATOR_VERSION = "2"
 DEFAULTS = {
     "fps": 30.0,
     "width": 1920,
     "height": 1080,
     "min_frames": 300,
     "max_frames": 600,
-    "pedestrians_per_video": 4.0,
+    "pedestrians_per_video": 3.5,
     "bystanders_per_video": 0.4,
     "false_positives": 3.0,
     "transition_fraction": 0.26,

@@ -27,6 +27,10 @@ from __future__ import annotations
 import numpy as np
 
 G = 9.81
+# Hip flexion is measured between thigh and pelvis, and the pelvis is tilted ~10 deg forward in
+# gait (Perry 1992), so the thigh's angle to the vertical is hip flexion minus that tilt: +20 deg
+# at heel strike, -20 deg at terminal stance. Without it the swing toe would scrape the ground.
+PELVIC_TILT = np.deg2rad(10.0)
 _PCT = {
     "hip": [(0, 30), (10, 27), (20, 19), (30, 10), (40, 1), (50, -8), (55, -10), (60, -6), (65, 3),
             (70, 14), (75, 23), (80, 30), (85, 34), (90, 34), (95, 32)],
@@ -94,6 +98,7 @@ def leg_angles(phase: np.ndarray, v_ref: float, leg: float, style: dict) -> dict
         m = curve_mean(name)
         out[name] = m + s * (curve(name, ph) - m)
     out["knee"] = np.maximum(out["knee"], 0.0)
+    out["hip"] = out["hip"] - PELVIC_TILT  # thigh angle to the vertical, as the skeleton uses
     return out
 
 

@@ -39,14 +39,14 @@ class VideoOut:
     name: str
     n_frames: int
     tracks: list = field(default_factory=list)
-    false_pos: list = field(default_factory=list)  # (frame, keypoints (17,3), box xywh, score)
+    false_pos: list = field(default_factory=list)  # (frame, keypoints (17,3), box xywh, score, id)
     vehicle: list = field(default_factory=list)
 
 
 def _track_length(rng, p_short, n):
     if rng.random() < p_short:
         return int(rng.integers(15, 61))
-    return int(np.clip(np.exp(rng.normal(np.log(170), 0.55)), 61, n))
+    return int(np.clip(np.exp(rng.normal(np.log(210), 0.55)), 61, n))
 
 
 def _heading(rng):
@@ -132,7 +132,7 @@ def simulate_pedestrian(rng, cam, n, fps, p, u_kind, label="pedestrian"):
 def false_positives(rng, tracks, n, k, width, height):
     """k spurious person detections (a pole, a bin) in frames where they overlap no pedestrian."""
     out = []
-    for _ in range(k):
+    for j in range(k):
         h = rng.uniform(40, 250)
         w = 0.4 * h
         x, y = rng.uniform(0, width - w), rng.uniform(0.3 * height, height - h)
@@ -149,7 +149,7 @@ def false_positives(rng, tracks, n, k, width, height):
             xy = FALSE_POSITIVE_TEMPLATE * [w, h] + [x, y] + rng.normal(0, 0.08 * h, (17, 2))
             conf = rng.uniform(0.05, 0.45, 17)
             score = conf.mean() + rng.uniform(0.3, 0.6) + 1.25 * conf.max()
-            out.append((f, np.c_[xy, conf], np.array([x, y, w, h]), float(score)))
+            out.append((f, np.c_[xy, conf], np.array([x, y, w, h]), float(score), j))
     return out
 
 

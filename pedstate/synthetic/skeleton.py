@@ -81,23 +81,24 @@ def _apply(R, v):
 DOWN = np.array([0.0, 0.0, -1.0])
 
 
-def forward_kinematics(body: Body, ch: dict) -> dict:
-    """Joint angles (radians, arrays over T frames) -> world joint positions.
+def contact_height(extra: np.ndarray, contact=None) -> np.ndarray:
+    """Height (T,) of the lowest heel/toe point among the legs allowed to bear weight.
 
-    ch keys: root (T,2) pelvis ground position, heading (T,), pelvis_rot, pelvis_obl, trunk_lean,
-    trunk_side, trunk_twist, head_yaw, head_pitch (T,); bilateral (T,2) [left, right]: hip_flex,
-    hip_abd, knee, ankle, sh_flex, sh_abd, sh_rot (internal +), elbow.
-    Returns coco (T,17,3), extra (T,7,3) named in EXTRA, head_fwd (T,3), body_fwd (T,3).
-    The pelvis height comes from ground contact: the lowest heel/toe point touches z = 0, which
-    produces the vertical bob of gait and heel rise at push-off without a separate model.
+    contact (T,2) bool [left, right] marks the stance legs (from the gait phase); without it any
+    foot may touch. Excluding the swing foot matters: rigid-segment models let the swing toe dip
+    a centimetre or two below the stance sole around mid-swing, where real toe clearance is a
+    tight ~1-2 cm (Winter 1992, Phys. Ther. 72:45).
     """
-    T = len(ch["heading"])
-    Rb = rz(ch["heading"])
-    Rp = Rb @ rz(ch["pelvis_rot"]) @ rx(ch["pelvis_obl"])
-    Rt = Rb @ rz(ch["trunk_twist"]) @ rx(ch["trunk_side"]) @ ry(ch["trunk_lean"])
-    Rh = Rt @ rz(ch["head_yaw"]) @ ry(ch["head_pitch"])
-    out = {}
-    legs, arms = [], []
+    z = extra[:, 1:5, 2]
+    if contact is not None:
+        z = np.where(np.repeat(contact, 2, axis=1), z, np.inf)
+    return z.min(axis=1)
+
+
+def leg_points(body: Body, ch: dict, Rp: np.ndarray) -> list:
+    """[(hip, knee, ankle, heel, toe)] for the left and right leg, relative to the pelvis centre;
+    Rp (T,3,3) is the pelvis orientation."""
+    legs = []
     for side, sgn in ((0, 1.0), (1, -1.0)):  # left (+y), right (-y)
         hip = _apply(Rp, np.array([0.0, sgn * body.hip_width / 2, 0.0]))
         Rth = Rp @ rx(sgn * ch["hip_abd"][:, side]) @ ry(-ch["hip_flex"][:, side])
@@ -108,6 +109,32 @@ def forward_kinematics(body: Body, ch: dict) -> dict:
         heel = ankle + _apply(Rf, np.array([-0.22 * body.foot, 0.0, -body.ankle]))
         toe = ankle + _apply(Rf, np.array([0.78 * body.foot, 0.0, -body.ankle]))
         legs.append((hip, knee, ankle, heel, toe))
+    return legs
+
+
+def pelvis_rotation(ch: dict, heading) -> np.ndarray:
+    return rz(heading) @ rz(ch["pelvis_rot"]) @ rx(ch["pelvis_obl"])
+
+
+def forward_kinematics(body: Body, ch: dict) -> dict:
+    """Joint angles (radians, arrays over T frames) -> world joint positions.
+
+    ch keys: root (T,2) pelvis ground position, heading (T,), pelvis_rot, pelvis_obl, trunk_lean,
+    trunk_side, trunk_twist, head_yaw, head_pitch (T,); bilateral (T,2) [left, right]: hip_flex,
+    hip_abd, knee, ankle, sh_flex, sh_abd, sh_rot (internal +), elbow.
+    Optional contact (T,2) bool: legs allowed to bear weight (see contact_height).
+    Returns coco (T,17,3), extra (T,7,3) named in EXTRA, head_fwd (T,3), body_fwd (T,3).
+    The pelvis height comes from ground contact: the lowest heel/toe point touches z = 0, which
+    produces the vertical bob of gait and heel rise at push-off without a separate model.
+    """
+    T = len(ch["heading"])
+    Rb = rz(ch["heading"])
+    Rp = pelvis_rotation(ch, ch["heading"])
+    Rt = Rb @ rz(ch["trunk_twist"]) @ rx(ch["trunk_side"]) @ ry(ch["trunk_lean"])
+    Rh = Rt @ rz(ch["head_yaw"]) @ ry(ch["head_pitch"])
+    out = {}
+    legs = leg_points(body, ch, Rp)
+    arms = []
     neck = _apply(Rt, np.array([0.0, 0.0, body.torso]))
     for side, sgn in ((0, 1.0), (1, -1.0)):
         sh = neck + _apply(Rt, np.array([0.0, sgn * body.shoulder_width / 2, -0.01 * body.height]))
@@ -129,7 +156,7 @@ def forward_kinematics(body: Body, ch: dict) -> dict:
         face + [arms[0][0], arms[1][0], arms[0][1], arms[1][1], arms[0][2], arms[1][2],
                 legs[0][0], legs[1][0], legs[0][1], legs[1][1], legs[0][2], legs[1][2]], axis=1)  # fmt: skip
     extra = np.stack([head_top, legs[0][3], legs[0][4], legs[1][3], legs[1][4], arms[0][3], arms[1][3]], 1)
-    lift = -extra[:, 1:5, 2].min(axis=1)  # lowest heel/toe point touches the ground
+    lift = -contact_height(extra, ch.get("contact"))
     offset = np.zeros((T, 1, 3))
     offset[:, 0, :2] = ch["root"]
     offset[:, 0, 2] = lift

@@ -17,15 +17,27 @@ import numpy as np
 LOW_CONF = 0.3
 
 
-def _iou(a: np.ndarray, b: np.ndarray) -> np.ndarray:
-    """IoU of boxes a (N,4) and b (M,4), xyxy."""
-    x0 = np.maximum(a[:, None, 0], b[None, :, 0])
-    y0 = np.maximum(a[:, None, 1], b[None, :, 1])
-    x1 = np.minimum(a[:, None, 2], b[None, :, 2])
-    y1 = np.minimum(a[:, None, 3], b[None, :, 3])
-    inter = np.clip(x1 - x0, 0, None) * np.clip(y1 - y0, 0, None)
-    area = lambda r: (r[:, 2] - r[:, 0]) * (r[:, 3] - r[:, 1])  # noqa: E731
-    return inter / (area(a)[:, None] + area(b)[None, :] - inter + 1e-9)
+def _matched(boxes: np.ndarray, bframes: np.ndarray, dets: np.ndarray, dframes: np.ndarray) -> int:
+    """How many annotation boxes have a detection of IoU > 0.5 in the same frame."""
+    if len(boxes) == 0 or len(dets) == 0:
+        return 0
+    order = np.argsort(dframes, kind="stable")
+    dets, dframes = dets[order], dframes[order]
+    lo = np.searchsorted(dframes, bframes, "left")
+    hi = np.searchsorted(dframes, bframes, "right")
+    k = int((hi - lo).max())
+    if k == 0:
+        return 0
+    idx = lo[:, None] + np.arange(k)[None]
+    valid = idx < hi[:, None]
+    cand = dets[np.minimum(idx, len(dets) - 1)]  # (N, k, 4)
+    a = boxes[:, None, :]
+    iw = np.clip(np.minimum(a[..., 2], cand[..., 2]) - np.maximum(a[..., 0], cand[..., 0]), 0, None)
+    ih = np.clip(np.minimum(a[..., 3], cand[..., 3]) - np.maximum(a[..., 1], cand[..., 1]), 0, None)
+    inter = iw * ih
+    area = lambda r: (r[..., 2] - r[..., 0]) * (r[..., 3] - r[..., 1])  # noqa: E731
+    iou = inter / (area(a) + area(cand) - inter + 1e-9)
+    return int(((iou > 0.5) & valid).any(1).sum())
 
 
 def dataset_stats(directory) -> dict:
@@ -33,46 +45,47 @@ def dataset_stats(directory) -> dict:
     lengths, heights, n_trans, tracks_trans, walk, frames = [], [], 0, 0, 0, 0
     occl = defaultdict(int)
     gestures = 0
-    kp_conf, kp_inside, det_scores, matched, n_ped_boxes = [], [], [], 0, 0
+    kp_all, det_scores, matched, n_boxes = [], [], 0, 0
+    inside = []
     videos = sorted((d / "annotations").glob("video_*.xml"))
     for xml in videos:
         root = ET.parse(xml).getroot()
         W = float(root.findtext("meta/task/original_size/width"))
         H = float(root.findtext("meta/task/original_size/height"))
-        by_frame = defaultdict(list)
+        all_boxes, all_frames = [], []
         for tr in root.iter("track"):
-            boxes = tr.findall("box")
-            for b in boxes:
-                by_frame[int(b.get("frame"))].append([float(b.get(k)) for k in ("xtl", "ytl", "xbr", "ybr")])
-            if tr.get("label") != "pedestrian":
-                continue
-            act = [b.find('attribute[@name="action"]').text for b in boxes]
-            c = sum(x != y for x, y in zip(act[:-1], act[1:]))
-            n_trans += c
-            tracks_trans += c > 0
-            lengths.append(len(boxes))
-            walk += act.count("walking")
-            frames += len(act)
-            for b in boxes:
-                heights.append(float(b.get("ybr")) - float(b.get("ytl")))
-                occl[b.find('attribute[@name="occlusion"]').text] += 1
-                gestures += b.find('attribute[@name="hand_gesture"]').text != "__undefined__"
+            beh = tr.get("label") == "pedestrian"
+            act = []
+            for b in tr.iter("box"):
+                box = [float(b.get(k)) for k in ("xtl", "ytl", "xbr", "ybr")]
+                all_boxes.append(box)
+                all_frames.append(int(b.get("frame")))
+                if beh:
+                    at = {a.get("name"): a.text for a in b}
+                    act.append(at["action"])
+                    heights.append(box[3] - box[1])
+                    occl[at["occlusion"]] += 1
+                    gestures += at["hand_gesture"] != "__undefined__"
+            if beh:
+                c = sum(x != y for x, y in zip(act[:-1], act[1:]))
+                n_trans += c
+                tracks_trans += c > 0
+                lengths.append(len(act))
+                walk += act.count("walking")
+                frames += len(act)
         dets = json.loads((d / "poses" / "alphapose" / f"{xml.stem}.json").read_text())
-        det_by_frame = defaultdict(list)
-        for det in dets:
-            kp = np.asarray(det["keypoints"], float).reshape(17, 3)
-            kp_conf.append(kp[:, 2])
-            kp_inside.append((kp[:, 0] >= 0) & (kp[:, 0] < W) & (kp[:, 1] >= 0) & (kp[:, 1] < H))
-            det_scores.append(det["score"])
-            x, y, w, h = det["box"]
-            det_by_frame[int(det["image_id"].split(".")[0])].append([x, y, x + w, y + h])
-        for f, boxes in by_frame.items():
-            n_ped_boxes += len(boxes)
-            if f in det_by_frame:
-                iou = _iou(np.array(boxes), np.array(det_by_frame[f]))
-                matched += int((iou.max(1) > 0.5).sum())
+        if dets:
+            kp = np.array([x["keypoints"] for x in dets], float).reshape(-1, 17, 3)
+            kp_all.append(kp[..., 2].ravel())
+            inside.append(((kp[..., 0] >= 0) & (kp[..., 0] < W) & (kp[..., 1] >= 0) & (kp[..., 1] < H)).ravel())
+            det_scores += [x["score"] for x in dets]
+            xywh = np.array([x["box"] for x in dets], float)
+            dbox = np.c_[xywh[:, :2], xywh[:, :2] + xywh[:, 2:]]
+            dfr = np.array([int(x["image_id"].split(".")[0]) for x in dets])
+            matched += _matched(np.array(all_boxes), np.array(all_frames), dbox, dfr)
+        n_boxes += len(all_boxes)
     lengths, heights = np.array(lengths), np.array(heights)
-    conf = np.concatenate(kp_conf) if kp_conf else np.zeros(0)
+    conf = np.concatenate(kp_all) if kp_all else np.zeros(0)
     pct = lambda x, q: [float(v) for v in np.percentile(x, q)] if len(x) else []  # noqa: E731
     return {
         "videos": len(videos),
@@ -87,9 +100,9 @@ def dataset_stats(directory) -> dict:
         "occlusion": {k: occl[k] / max(frames, 1) for k in ("none", "part", "full")},
         "gesture_fraction": gestures / max(frames, 1),
         "detections": len(det_scores),
-        "box_detection_rate": matched / max(n_ped_boxes, 1),
+        "box_detection_rate": matched / max(n_boxes, 1),
         "low_conf_joint_fraction": float((conf < LOW_CONF).mean()) if len(conf) else 0.0,
-        "keypoints_inside_fraction": float(np.concatenate(kp_inside).mean()) if kp_inside else 0.0,
+        "keypoints_inside_fraction": float(np.concatenate(inside).mean()) if inside else 0.0,
         "det_score_pct": dict(zip(("p5", "p50", "p95"), pct(det_scores, [5, 50, 95]))),
     }
 

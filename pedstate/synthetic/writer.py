@@ -53,18 +53,18 @@ def annotation_xml(v: VideoOut) -> str:
         old = ("pedestrian" if beh else "ped") + str(tr.num)
         parts.append(f'<track label="{tr.label}">')
         names = _BEHAVIOUR if beh else ("occlusion",)
-        cols = [tr.attrs[k] for k in names]
-        occl = tr.attrs["occlusion"] != "none"
-        box = np.round(tr.box)
-        for i, f in enumerate(tr.frames):
-            x0, y0, x1, y1 = box[i]
-            attr = "".join(f'<attribute name="{k}">{c[i]}</attribute>' for k, c in zip(names, cols))
-            parts.append(
-                f'<box frame="{f}" keyframe="1" occluded="{int(occl[i])}" outside="0" '
-                f'xbr="{x1:.1f}" xtl="{x0:.1f}" ybr="{y1:.1f}" ytl="{y0:.1f}">'
-                f'<attribute name="id">{tid}</attribute><attribute name="old_id">{old}</attribute>'
-                f"{attr}</box>"
-            )
+        tmpl = (
+            '<box frame="%d" keyframe="1" occluded="%d" outside="0" xbr="%.1f" xtl="%.1f" '
+            'ybr="%.1f" ytl="%.1f">'
+            f'<attribute name="id">{tid}</attribute><attribute name="old_id">{old}</attribute>'
+            + "".join(f'<attribute name="{k}">%s</attribute>' for k in names) + "</box>"
+        )
+        occl = (tr.attrs["occlusion"] != "none").astype(int).tolist()
+        box = np.round(tr.box).tolist()
+        cols = [list(tr.attrs[k]) for k in names]
+        frames = tr.frames.tolist()
+        parts += [tmpl % (f, o, b[2], b[0], b[3], b[1], *c)
+                  for f, o, b, *c in zip(frames, occl, box, *cols)]
         parts.append("</track>")
     parts.append("</annotations>")
     return "".join(parts)
@@ -78,25 +78,31 @@ def vehicle_xml(v: VideoOut) -> str:
 _KP_FMT = ", ".join(["%.2f, %.2f, %.4f"] * 17)
 
 
-def _detection(frame, kp, box, score, idx):
-    return (
-        f'{{"image_id": "{frame}.jpg", "category_id": 1, "keypoints": [{_KP_FMT % tuple(kp.ravel())}], '
-        f'"score": {score:.4f}, "box": [{box[0]:.2f}, {box[1]:.2f}, {box[2]:.2f}, {box[3]:.2f}], '
-        f'"idx": {idx}}}'
-    )
+_DET_FMT = ('{"image_id": "%d.jpg", "category_id": 1, "keypoints": [' + _KP_FMT
+            + '], "score": %.4f, "box": [%.2f, %.2f, %.2f, %.2f], "idx": %d}')
 
 
 def alphapose_json(v: VideoOut) -> str:
     """One detection per detected person per frame, in frame order, as AlphaPose writes them."""
-    rows = []
+    frames, idx, kps, boxes, scores = [], [], [], [], []
     for tr in v.tracks:
         d = tr.det
-        for i in np.flatnonzero(d["mask"]):
-            rows.append((int(tr.frames[i]), tr.num, d["keypoints"][i], d["box"][i], float(d["score"][i])))
-    for k, (f, kp, box, score) in enumerate(v.false_pos):
-        rows.append((int(f), 1000 + k, kp, box, score))
-    rows.sort(key=lambda r: (r[0], r[1]))
-    return "[" + ", ".join(_detection(f, kp, box, s, idx) for f, idx, kp, box, s in rows) + "]"
+        m = d["mask"]
+        frames.append(tr.frames[m])
+        idx.append(np.full(int(m.sum()), tr.num))
+        kps.append(d["keypoints"][m].reshape(-1, 51))
+        boxes.append(d["box"][m])
+        scores.append(d["score"][m])
+    for f, kp, box, score, k in v.false_pos:
+        frames.append([f]), idx.append([1000 + k]), kps.append(kp.reshape(1, 51))
+        boxes.append(box.reshape(1, 4)), scores.append([score])
+    if not frames:
+        return "[]"
+    frames, idx = np.concatenate(frames).astype(int), np.concatenate(idx).astype(int)
+    order = np.lexsort((idx, frames))
+    rows = np.concatenate([np.concatenate(kps), np.concatenate(scores)[:, None], np.concatenate(boxes)], 1)
+    rows = rows[order].tolist()
+    return "[" + ", ".join(_DET_FMT % (f, *r, i) for f, i, r in zip(frames[order].tolist(), idx[order].tolist(), rows)) + "]"
 
 
 def write_video(v: VideoOut, root: Path) -> None:

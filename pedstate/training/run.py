@@ -13,6 +13,8 @@ from hydra.utils import instantiate
 from omegaconf import DictConfig, OmegaConf
 
 from pedstate.data import PoseDataModule
+from pedstate.evaluation.protocol import after_training as evaluate_after_training
+from pedstate.evaluation.status import recorded
 from pedstate.tracks.errors import InputError
 from pedstate.training.module import MotionStateModule
 
@@ -63,6 +65,7 @@ def check_checkpoint_features(ckpt_path: str, features: dict) -> None:
                          "use the same features=... as the checkpoint's run, or train from scratch")
 
 
+@recorded  # status.json in the run dir: running / completed / failed (pedstate.evaluation.status)
 def train(cfg: DictConfig, overrides: list[str] = ()) -> float | None:
     if cfg.get("resume"):
         cfg = resumed(cfg, list(overrides))
@@ -78,15 +81,18 @@ def train(cfg: DictConfig, overrides: list[str] = ()) -> float | None:
     callbacks = list(instantiate(cfg.callbacks).values()) if cfg.get("callbacks") else []
     trainer: L.Trainer = instantiate(cfg.trainer, logger=loggers, callbacks=callbacks)
     log.info("run directory: %s", out)
-    trainer.fit(module, datamodule=dm, ckpt_path=cfg.ckpt_path)
+    trainer.fit(module, datamodule=dm, ckpt_path=cfg.ckpt_path, weights_only=True)
 
     best = trainer.checkpoint_callback.best_model_path if trainer.checkpoint_callback else ""
     metrics = {"run_dir": str(out), "best_checkpoint": best, "epochs": trainer.current_epoch,
                "val": {k[4:]: float(v) for k, v in trainer.callback_metrics.items() if k.startswith("val/")}}
     if cfg.test:
-        trainer.test(module, datamodule=dm, ckpt_path=best or None)
+        trainer.test(module, datamodule=dm, ckpt_path=best or None, weights_only=True)
         metrics["test"] = module.last_metrics["test"]
         metrics["majority_baseline"] = module.test_baseline
+        if trainer.is_global_zero:  # extra test metrics + plots, also to TensorBoard (pedstate.evaluation)
+            metrics["evaluation"] = evaluate_after_training(module.net, dm, out, loggers, trainer.global_step,
+                                                            plots=cfg.get("plots", True))
     if trainer.is_global_zero:
         (out / "metrics.json").write_text(json.dumps(metrics, indent=2))
         log_hparams(loggers, cfg, metrics)

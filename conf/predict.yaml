@@ -1,0 +1,22 @@
+# python -m pedstate.predict ckpt_path=<run>/checkpoints/last.ckpt input=<poses> output=preds.csv
+# input: an AlphaPose results JSON, a directory of them (one clip per file), an OpenPose
+# --write_json directory (one clip), or a directory of OpenPose directories. Paths are
+# relative to the current directory.
+task_name: predict
+ckpt_path: ???   # a training checkpoint, or an exported model.onnx (then backend onnx|numpy)
+input: ???
+output: preds.csv
+format: auto     # auto | alphapose | coco | openpose
+backend: numpy   # numpy | onnx | torch: all give the same numbers
+# Where the input has no track ids, detections are linked by box overlap.
+min_iou: 0.3
+max_gap: 0       # frames a linked track may miss and still continue
+max_age: 30      # the estimator drops a track unseen for more frames than this
+threshold: 0.5   # state = walking where p_walking >= threshold
+strict: false    # false: skip malformed detections, counted in the log; true: stop at the first
+
+hydra:
+  run:
+    dir: outputs/${task_name}/runs/${now:%Y-%m-%d_%H-%M-%S}_${pid:}
+  job:
+    chdir: false

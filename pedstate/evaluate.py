@@ -1,0 +1,24 @@
+"""Score a checkpoint with the test protocol: ``python -m pedstate.evaluate ckpt_path=...``.
+
+Examples:
+    python -m pedstate.evaluate ckpt_path=outputs/train/runs/<run>/checkpoints/last.ckpt
+    python -m pedstate.evaluate ckpt_path=<...>.ckpt data=jaad data.root=../shared/JAAD subset=test
+"""
+
+from __future__ import annotations
+
+import hydra
+from omegaconf import DictConfig
+
+from pedstate.config import CONFIG_PATH
+
+
+@hydra.main(version_base="1.3", config_path=CONFIG_PATH, config_name="evaluate")
+def main(cfg: DictConfig) -> float:
+    from pedstate.evaluation.command import evaluate_checkpoint
+
+    return evaluate_checkpoint(cfg)
+
+
+if __name__ == "__main__":
+    main()

@@ -1,0 +1,51 @@
+"""``python -m pedstate.evaluate``: a checkpoint + a data source -> metrics.json and plots."""
+
+from __future__ import annotations
+
+import json
+import logging
+from pathlib import Path
+
+from hydra.utils import instantiate
+from omegaconf import DictConfig, OmegaConf
+
+from pedstate.evaluation.predict import predict_tracks
+from pedstate.evaluation.protocol import evaluate
+from pedstate.tracks.errors import InputError
+from pedstate.training.checkpoint import load_checkpoint
+
+log = logging.getLogger(__name__)
+
+
+def data_config(cfg: DictConfig) -> DictConfig:
+    """The configured data, else the data of the checkpoint's own training run."""
+    if cfg.get("data") is not None:
+        return cfg.data
+    run_config = Path(cfg.ckpt_path).resolve().parent.parent / "config.yaml"
+    if not run_config.is_file():
+        raise InputError(cfg.ckpt_path, "data", f"no data given and no training config at {run_config}",
+                         "pass data=default (the embedded data) or data=jaad data.root=/path/to/JAAD")
+    log.info("data: as in %s", run_config)
+    return OmegaConf.load(run_config).data
+
+
+def evaluate_checkpoint(cfg: DictConfig) -> float:
+    out = Path(cfg.paths.output_dir)
+    net, features, hp = load_checkpoint(cfg.ckpt_path)
+    data = data_config(cfg)
+    subsets = instantiate(data).load()
+    if cfg.subset not in subsets:
+        raise InputError(cfg.ckpt_path, "subset", f"data has no subset {cfg.subset!r}", f"choose from {sorted(subsets)}")
+    tracks = subsets[cfg.subset]
+    preds = predict_tracks(net, tracks, features, cfg.batch_size)
+    result = evaluate(preds, out, hp.get("majority_class", 1), cfg.threshold, cfg.plots, timelines=cfg.timelines)
+    metrics = {"checkpoint": str(Path(cfg.ckpt_path).resolve()), "subset": cfg.subset,
+               "data": OmegaConf.to_container(data, resolve=True), "features": features.__dict__, **result}
+    (out / "metrics.json").write_text(json.dumps(metrics, indent=2))
+    m, base, lat = result["metrics"], result["majority_baseline"], result["transition_latency_frames"]
+    log.info("%s: %d tracks, %d frames scored; balanced accuracy %.3f (majority baseline %.3f), accuracy %.3f, "
+             "AUROC %.3f, ECE %.3f, transition latency median %s frames", cfg.subset, result["tracks"],
+             int(m["frames"]), m["balanced_accuracy"], base["balanced_accuracy"], m["accuracy"],
+             m.get("auroc", float("nan")), result["ece"], lat.get("median", "n/a"))
+    log.info("metrics: %s", out / "metrics.json")
+    return float(m["balanced_accuracy"])

@@ -1,0 +1,90 @@
+"""The jobs of a finished (or interrupted) Hydra multirun, read back from its directory.
+
+A job directory holds ``.hydra/overrides.yaml`` (what Hydra ran), ``status.json`` (how it
+ended, pedstate.evaluation.status) and ``metrics.json`` (what it measured). A job that
+stayed "running" was killed; a job the sweep planned but never started has no directory
+(planned jobs are re-derived from ``multirun.yaml`` for Hydra's grid sweeper).
+"""
+
+from __future__ import annotations
+
+import json
+import logging
+from dataclasses import dataclass, field
+from pathlib import Path
+
+from omegaconf import OmegaConf
+
+from pedstate.evaluation.status import read_status
+
+log = logging.getLogger(__name__)
+FINISHED = "completed"
+
+
+@dataclass
+class Job:
+    name: str  # the job's directory name (its number)
+    overrides: list[str]
+    status: str  # completed | failed | killed or unfinished | not started
+    error: str = ""
+    metrics: dict = field(default_factory=dict)
+
+    @property
+    def finished(self) -> bool:
+        return self.status == FINISHED
+
+    def settings(self) -> dict[str, str]:
+        return dict(o.lstrip("+~").split("=", 1) for o in self.overrides if "=" in o)
+
+
+def _order(name: str):
+    return (0, int(name), "") if name.isdigit() else (1, 0, name)
+
+
+def read_job(job_dir: Path) -> Job:
+    overrides = [str(o) for o in OmegaConf.load(job_dir / ".hydra" / "overrides.yaml")]
+    metrics_file = job_dir / "metrics.json"
+    metrics = json.loads(metrics_file.read_text()) if metrics_file.is_file() else {}
+    status = read_status(job_dir) or {}
+    state = status.get("status") or (FINISHED if "test" in metrics else "killed or unfinished")
+    if state == "running":
+        state = "killed or unfinished"
+    if state == FINISHED and "test" not in metrics:
+        state, status["error"] = "failed", "finished without test metrics (test=false?)"
+    return Job(job_dir.name, overrides, state, status.get("error", ""), metrics)
+
+
+def planned_jobs(sweep_dir: Path) -> list[list[str]] | None:
+    """Every job's overrides as Hydra's grid sweeper planned them, or None (other sweepers)."""
+    path = sweep_dir / "multirun.yaml"
+    if not path.is_file():
+        return None
+    cfg = OmegaConf.load(path)
+    if not str(OmegaConf.select(cfg, "hydra.sweeper._target_", default="")).endswith("BasicSweeper"):
+        return None
+    from hydra._internal.core_plugins.basic_sweeper import BasicSweeper
+    from hydra.core.override_parser.overrides_parser import OverridesParser
+
+    params = OmegaConf.select(cfg, "hydra.sweeper.params") or {}
+    args = [f"{k}={v}" for k, v in params.items()] + list(OmegaConf.select(cfg, "hydra.overrides.task") or [])
+    return [job for batch in BasicSweeper.split_arguments(OverridesParser.create().parse_overrides(args), None)
+            for job in batch]
+
+
+def collect(sweep_dir: str | Path) -> list[Job]:
+    """All jobs of a multirun directory, in job order; raise if it holds none."""
+    sweep_dir = Path(sweep_dir)
+    if not sweep_dir.is_dir():
+        raise FileNotFoundError(f"{sweep_dir}: no such directory (pass a multirun directory, "
+                                "e.g. outputs/train/multiruns/<time>_<sweep>_<pid>)")
+    jobs = [read_job(d) for d in sweep_dir.iterdir()
+            if (d / ".hydra" / "overrides.yaml").is_file()]
+    planned = planned_jobs(sweep_dir)
+    if planned:
+        names = {j.name for j in jobs}
+        jobs += [Job(str(i), o, "not started") for i, o in enumerate(planned) if str(i) not in names]
+    jobs.sort(key=lambda j: _order(j.name))
+    if not jobs:
+        raise FileNotFoundError(f"{sweep_dir}: no job directories (with .hydra/overrides.yaml) found; "
+                                "is this the directory a multirun printed?")
+    return jobs

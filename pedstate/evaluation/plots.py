@@ -1,0 +1,154 @@
+"""Figures of one evaluation (and of an ablation sweep), as PNG files.
+
+matplotlib is optional (the ``plots`` extra) and imported inside the functions; figures
+are built as ``matplotlib.figure.Figure`` objects (no pyplot, no global backend), so the
+same object can be saved and handed to TensorBoard's ``add_figure``.
+"""
+
+from __future__ import annotations
+
+from pathlib import Path
+from typing import TYPE_CHECKING
+
+import numpy as np
+
+if TYPE_CHECKING:  # the report draws its bar chart without importing torch
+    from pedstate.evaluation.predict import TrackPrediction
+
+WALK_COLOR, STAND_COLOR = "#1f77b4", "#d62728"
+
+
+def _figure(w: float, h: float):
+    from matplotlib.figure import Figure
+
+    return Figure(figsize=(w, h), dpi=110, layout="constrained")
+
+
+def confusion_figure(counts: list[list[int]], title: str = "Confusion matrix (test frames)"):
+    fig = _figure(4.4, 3.8)
+    ax = fig.add_subplot()
+    c = np.asarray(counts, np.float64)
+    rates = c / np.maximum(c.sum(1, keepdims=True), 1)  # row-normalised: recall per true class
+    im = ax.imshow(rates, cmap="Blues", vmin=0, vmax=1)
+    names = ["standing", "walking"]
+    for i in range(2):
+        for j in range(2):
+            ax.text(j, i, f"{rates[i, j]:.1%}\n({int(c[i, j]):,} frames)", ha="center", va="center",
+                    color="white" if rates[i, j] > 0.6 else "black", fontsize=9)
+    ax.set_xticks([0, 1], [f"predicted\n{n}" for n in names])
+    ax.set_yticks([0, 1], [f"true\n{n}" for n in names])
+    ax.set_title(title, fontsize=10)
+    fig.colorbar(im, ax=ax, label="fraction of the true class", shrink=0.8)
+    return fig
+
+
+def pr_figure(p: np.ndarray, y: np.ndarray):
+    """Precision-recall for each class as the positive one, with the chance level (its prevalence)."""
+    import torch
+    import torchmetrics.functional.classification as F
+
+    fig = _figure(5.0, 4.0)
+    ax = fig.add_subplot()
+    pt, yt = torch.from_numpy(np.asarray(p, np.float32)), torch.from_numpy(np.asarray(y, np.int64))
+    for name, score, target, color in (("walking", pt, yt, WALK_COLOR), ("standing", 1 - pt, 1 - yt, STAND_COLOR)):
+        if 0 < int(target.sum()) < len(target):
+            prec, rec, _ = F.binary_precision_recall_curve(score, target)
+            ap = F.binary_average_precision(score, target).item()
+            ax.plot(rec.numpy(), prec.numpy(), color=color, label=f"{name} (AP {ap:.3f})")
+            ax.axhline(target.float().mean().item(), color=color, ls=":", lw=1,
+                       label=f"{name} chance ({target.float().mean().item():.1%} of frames)")
+    ax.set(xlabel="recall", ylabel="precision", xlim=(0, 1), ylim=(0, 1.02), title="Precision-recall (test frames)")
+    ax.legend(fontsize=8, loc="lower left")
+    ax.grid(alpha=0.3)
+    return fig
+
+
+def reliability_figure(p: np.ndarray, y: np.ndarray, ece: float, bins: int = 10):
+    from pedstate.evaluation.metrics import calibration_bins
+
+    fig = _figure(5.0, 5.0)
+    top, bottom = fig.subplots(2, 1, sharex=True, height_ratios=[3, 1])
+    edges, mean_p, frac, n = calibration_bins(np.asarray(p, np.float64), y, bins)
+    centres, width = (edges[:-1] + edges[1:]) / 2, edges[1] - edges[0]
+    top.bar(centres, np.nan_to_num(frac), width=width * 0.9, color=WALK_COLOR, alpha=0.7,
+            label="observed fraction walking")
+    top.plot(mean_p, frac, "o", color="black", ms=4, label="mean predicted P(walking) per bin")
+    top.plot([0, 1], [0, 1], "--", color="gray", label="perfect calibration")
+    top.set(ylabel="fraction of frames walking", ylim=(0, 1), title=f"Reliability (ECE {ece:.3f})")
+    top.legend(fontsize=8, loc="upper left")
+    bottom.bar(centres, n, width=width * 0.9, color="gray")
+    bottom.set(xlabel="predicted P(walking)", ylabel="frames", yscale="log" if n.max() > 0 else "linear", xlim=(0, 1))
+    return fig
+
+
+def pick_tracks(preds: list[TrackPrediction], n: int = 6) -> list[TrackPrediction]:
+    """Tracks with a ground-truth change first (the interesting ones), then the longest others."""
+    def changes(pr):
+        lab = pr.labels[pr.labels >= 0]
+        return int(np.sum(lab[1:] != lab[:-1]))
+
+    ranked = sorted(preds, key=lambda pr: (changes(pr) == 0, -len(pr.labels)))
+    return ranked[:n]
+
+
+def timelines_figure(preds: list[TrackPrediction], n: int = 6, threshold: float = 0.5):
+    """Per-track P(walking) over frames with the ground truth beneath (like the paper's Figs 5-6)."""
+    chosen = pick_tracks(preds, n)
+    fig = _figure(9.0, 1.6 * max(len(chosen), 1) + 0.6)
+    axes = fig.subplots(max(len(chosen), 1), 1, squeeze=False)[:, 0]
+    for ax, pr in zip(axes, chosen):
+        f = pr.frames
+        for label, color in ((1, WALK_COLOR), (0, STAND_COLOR)):
+            ax.fill_between(f, 0, 1, where=pr.labels == label, step="mid", color=color, alpha=0.12, lw=0)
+        ax.step(f, np.where(pr.labels >= 0, pr.labels, np.nan), where="mid", color="black", lw=1.2, label="truth")
+        ax.plot(f, pr.p_walking, color=WALK_COLOR, lw=1.2, label="P(walking)")
+        ax.axhline(threshold, color="gray", ls=":", lw=0.8)
+        ax.set(ylim=(-0.08, 1.08), xlim=(f[0], f[-1]), yticks=[0, 0.5, 1])
+        ax.set_ylabel("P(walking)", fontsize=8)
+        ax.set_title(pr.key, fontsize=8, loc="left")
+    axes[-1].set_xlabel("frame")
+    from matplotlib.patches import Patch
+
+    handles = [*axes[0].get_legend_handles_labels()[0], Patch(color=WALK_COLOR, alpha=0.25), Patch(color=STAND_COLOR, alpha=0.25)]
+    fig.legend(handles, ["truth (1 walking, 0 standing)", "predicted P(walking)", "truth walking", "truth standing"],
+               loc="outside upper center", ncol=4, fontsize=8, frameon=False)
+    fig.suptitle("Walking probability per track, causal (state carried from each track's first frame); "
+                 "white: not scored", fontsize=9)
+    return fig
+
+
+def bars_figure(rows: list[dict], metric: str, title: str, baseline: float | None = None,
+                baseline_name: str = "baseline"):
+    """rows: {"name", "mean", "std", "paper" (or None), "n"} per configuration."""
+    fig = _figure(max(6.4, 1.1 * len(rows) + 1.5), 4.6)
+    ax = fig.add_subplot()
+    x = np.arange(len(rows))
+    mean = np.array([r["mean"] for r in rows], np.float64)
+    std = np.array([r["std"] for r in rows], np.float64)
+    paper = np.array([np.nan if r.get("paper") is None else r["paper"] for r in rows], np.float64)
+    has_paper = bool(np.isfinite(paper).any())
+    w = 0.4 if has_paper else 0.6
+    ours = ax.bar(x - (w / 2 if has_paper else 0), mean, w, yerr=np.nan_to_num(std), capsize=3, color=WALK_COLOR,
+                  label="this sweep (mean ± std over seeds)")
+    ax.bar_label(ours, [f"{m:.3f}" for m in mean], padding=2, fontsize=7)
+    if has_paper:
+        theirs = ax.bar(x + w / 2, paper, w, color="#999999", label="paper (JAAD)")
+        ax.bar_label(theirs, [f"{v:.3f}" if np.isfinite(v) else "" for v in paper], padding=2, fontsize=7)
+    if baseline is not None:
+        ax.axhline(baseline, color=STAND_COLOR, ls="--", lw=1, label=f"{baseline_name} ({baseline:.3f})")
+    values = np.concatenate([mean, paper, [np.nan if baseline is None else baseline]])
+    values = values[np.isfinite(values)]
+    lo = max(0.0, float(values.min()) - 0.08) if len(values) else 0.0
+    ax.set_ylim(lo, 1.0)
+    ax.set_xticks(x, [f"{r['name']}\n(n={r['n']})" for r in rows], fontsize=8)
+    ax.set_ylabel(f"test {metric.replace('_', ' ')}")
+    ax.set_title(f"{title}: test {metric.replace('_', ' ')} (y axis from {lo:.2f})", fontsize=10)
+    ax.legend(fontsize=8, loc="upper center", bbox_to_anchor=(0.5, -0.2), ncol=1, frameon=False)
+    ax.grid(axis="y", alpha=0.3)
+    return fig
+
+
+def save(fig, path: Path) -> Path:
+    path.parent.mkdir(parents=True, exist_ok=True)
+    fig.savefig(path)
+    return path

@@ -1,0 +1,69 @@
+"""The evaluation protocol on one network: causal predictions -> metrics -> plots.
+
+Shared by ``python -m pedstate.evaluate`` (a checkpoint, fresh data) and the end of a
+training run (its best network on its test tracks, figures also sent to TensorBoard).
+"""
+
+from __future__ import annotations
+
+import importlib.util
+import logging
+from pathlib import Path
+
+from pedstate.evaluation.metrics import evaluate_predictions, scored_frames
+from pedstate.evaluation.predict import TrackPrediction
+
+log = logging.getLogger(__name__)
+
+
+def write_plots(preds: list[TrackPrediction], result: dict, plot_dir: Path, loggers=(), step: int = 0,
+                timelines: int = 6) -> list[str]:
+    """PNG files of the evaluation (and figures in any TensorBoard logger); [] without matplotlib."""
+    if importlib.util.find_spec("matplotlib") is None:
+        log.warning("matplotlib is not installed (pip install 'pedstate[plots]'): no plots written")
+        return []
+    from pedstate.evaluation import plots
+
+    f = scored_frames(preds)
+    figures = {
+        "confusion_matrix": plots.confusion_figure(result["confusion_matrix"]["counts"]),
+        "pr_curve": plots.pr_figure(f["p"], f["y"]),
+        "reliability": plots.reliability_figure(f["p"], f["y"], result["ece"]),
+        "timelines": plots.timelines_figure(preds, timelines, result["threshold"]),
+    }
+    paths = [str(plots.save(fig, plot_dir / f"{name}.png")) for name, fig in figures.items()]
+    writers = [lg.experiment for lg in loggers if type(lg).__name__ == "TensorBoardLogger"]
+    for writer in writers:
+        for name, fig in figures.items():
+            writer.add_figure(f"test/{name}", fig, global_step=step, close=False)
+        writer.flush()
+    log.info("plots: %s", plot_dir)
+    return paths
+
+
+def evaluate(preds: list[TrackPrediction], out_dir: Path, majority_class: int = 1, threshold: float = 0.5,
+             plots: bool = True, loggers=(), step: int = 0, timelines: int = 6) -> dict:
+    """Metrics of ``preds`` (JSON-ready), plots written under ``out_dir/plots``."""
+    result = evaluate_predictions(preds, majority_class, threshold)
+    if plots:
+        result["plots"] = write_plots(preds, result, Path(out_dir) / "plots", loggers, step, timelines)
+    return result
+
+
+def after_training(net, dm, out_dir: Path, loggers=(), step: int = 0, plots: bool = True) -> dict:
+    """The protocol on a training run's test tracks (already featurised by its datamodule).
+
+    The datamodule keeps features, not boxes, so slices by box height and occlusion are
+    left to ``python -m pedstate.evaluate`` on the run's checkpoint.
+    """
+    import numpy as np
+
+    from pedstate.evaluation.predict import predict_features
+
+    tracks = dm.tracks["test"]
+    probs = predict_features(net, [t.features for t in tracks], dm.eval_batch_size)
+    preds = [TrackPrediction(t.key, t.frames, p, t.labels, None, None) for t, p in zip(tracks, probs)]
+    if not any(np.any(t.labels >= 0) for t in tracks):
+        log.warning("no scored test frame: no evaluation")
+        return {}
+    return evaluate(preds, out_dir, dm.majority_class, plots=plots, loggers=loggers, step=step)

@@ -1,0 +1,68 @@
+"""A job's outcome on disk (``status.json`` in its run directory), so a sweep's report can
+tell finished, failed, diverged and killed jobs apart.
+
+The status is "running" from the job's start; "completed" or "failed" (with the error)
+when it ends. A job that stays "running" after its sweep ended was killed. Errors are
+recorded and re-raised: a single run still exits non-zero, and Hydra's launchers (basic,
+joblib, submitit) run the sweep's other jobs before reporting the failure.
+"""
+
+from __future__ import annotations
+
+import functools
+import json
+import math
+import os
+import time
+import traceback
+from pathlib import Path
+
+STATUS_FILE = "status.json"
+
+
+class DivergedError(RuntimeError):
+    """Training ended with a non-finite loss."""
+
+
+def write_status(out: Path, **fields) -> None:
+    out.mkdir(parents=True, exist_ok=True)
+    tmp = out / f".{STATUS_FILE}.tmp"
+    tmp.write_text(json.dumps({**fields, "time": time.strftime("%Y-%m-%dT%H:%M:%S")}, indent=2))
+    tmp.replace(out / STATUS_FILE)  # atomic: a reader never sees half a file
+
+
+def read_status(out: Path) -> dict | None:
+    path = out / STATUS_FILE
+    return json.loads(path.read_text()) if path.is_file() else None
+
+
+def check_finite(out: Path) -> None:
+    """Raise DivergedError if the run's metrics.json holds a non-finite validation loss."""
+    path = out / "metrics.json"
+    if not path.is_file():
+        return
+    loss = json.loads(path.read_text()).get("val", {}).get("loss")
+    if loss is not None and not math.isfinite(loss):
+        raise DivergedError(f"training diverged: val/loss is {loss} (see {path}); "
+                            "lower optimizer.lr or check the features for outliers")
+
+
+def recorded(task):
+    """Decorate a task ``f(cfg, ...)`` whose run directory is ``cfg.paths.output_dir``."""
+
+    @functools.wraps(task)
+    def wrapper(cfg, *args, **kwargs):
+        out = Path(cfg.paths.output_dir)
+        started = time.time()
+        write_status(out, status="running", pid=os.getpid())
+        try:
+            result = task(cfg, *args, **kwargs)
+            check_finite(out)
+        except BaseException as err:  # KeyboardInterrupt and SystemExit are failures too
+            write_status(out, status="failed", error=f"{type(err).__name__}: {err}",
+                         traceback=traceback.format_exc(limit=8), seconds=round(time.time() - started, 2))
+            raise
+        write_status(out, status="completed", objective=result, seconds=round(time.time() - started, 2))
+        return result
+
+    return wrapper

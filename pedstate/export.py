@@ -1,0 +1,91 @@
+"""Export a trained model for deployment: ``python -m pedstate.export ckpt_path=... [output=model.onnx]``.
+
+Writes three files side by side, enough to run ``OnlineEstimator.from_export`` without torch:
+  model.onnx   one step for N pedestrians: features (N, D), state (N, S) -> p_walking (N,), state_out (N, S)
+  model.json   feature configuration, network configuration, group order and column ranges
+  model.npz    the same weights folded for the NumPy backend (BatchNorm in the Linear, fused gates)
+then checks both exported backends against the torch step on random inputs.
+"""
+
+from __future__ import annotations
+
+import json
+import logging
+import sys
+from dataclasses import asdict
+from pathlib import Path
+
+import hydra
+import numpy as np
+from omegaconf import DictConfig
+
+from pedstate.config import CONFIG_PATH
+
+log = logging.getLogger(__name__)
+
+
+def export(ckpt_path: str | Path, output: str | Path = "model.onnx", opset: int = 17,
+           tolerance: float = 1e-5) -> dict:
+    """Write model.onnx/.json/.npz; returns the JSON metadata (with the self-check's differences)."""
+    from pedstate.online.numpy_net import NumpyNet
+    from pedstate.online.onnx_net import OnnxNet
+    from pedstate.online.step import TorchBackend, fold_weights, state_size, to_onnx
+    from pedstate.training.checkpoint import load_checkpoint
+
+    net, features, _ = load_checkpoint(ckpt_path)
+    out = Path(output)
+    if out.suffix != ".onnx":
+        raise ValueError(f"output={output}: the model file must end in .onnx")
+    out.parent.mkdir(parents=True, exist_ok=True)
+    out.write_bytes(to_onnx(net, opset))
+    weights = fold_weights(net)
+    np.savez(out.with_suffix(".npz"), rnn=np.array(net.config.rnn), **weights)
+    dims = net.config.group_dims
+    starts = np.cumsum([0, *dims.values()])
+    S = state_size(net.hparams())
+    meta = {
+        "format": "pedstate.online/1", "checkpoint": str(ckpt_path), "features": asdict(features),
+        "net": net.hparams(), "groups": list(dims),
+        "columns": {g: [int(a), int(b)] for g, a, b in zip(dims, starts[:-1], starts[1:])},
+        "inputs": {"features": ["n", int(starts[-1])], "state": ["n", S]},
+        "outputs": {"p_walking": ["n"], "state_out": ["n", S]},
+        "state_layout": "per pedestrian: h of layers 0..L-1, then c of layers 0..L-1 for an LSTM",
+        "numpy_weights": out.with_suffix(".npz").name,
+    }
+    meta["check"] = check(TorchBackend(net), {"onnx": OnnxNet(out), "numpy": NumpyNet(weights, net.config.rnn)},
+                          int(starts[-1]), S, tolerance)
+    out.with_suffix(".json").write_text(json.dumps(meta, indent=2))
+    return meta
+
+
+def check(reference, backends: dict, D: int, S: int, tolerance: float, n: int = 64) -> dict:
+    """Max |difference| of p_walking and state to the reference on random inputs; raises above tolerance."""
+    rng = np.random.default_rng(0)
+    x, s = rng.normal(size=(n, D)).astype(np.float32), rng.normal(0, 0.5, (n, S)).astype(np.float32)
+    p_ref, s_ref = reference.step(x, s)
+    diffs = {}
+    for name, b in backends.items():
+        p, st = b.step(x, s)
+        diffs[name] = float(max(np.abs(p - p_ref).max(), np.abs(st - s_ref).max()))
+        if diffs[name] > tolerance:
+            raise RuntimeError(f"exported {name} backend differs from torch by {diffs[name]:.2e} > {tolerance}")
+    return diffs
+
+
+@hydra.main(version_base="1.3", config_path=CONFIG_PATH, config_name="export")
+def main(cfg: DictConfig) -> None:
+    from pedstate.tracks.errors import InputError
+
+    try:
+        meta = export(cfg.ckpt_path, cfg.output, cfg.opset, cfg.tolerance)
+    except (InputError, ValueError) as err:
+        print(f"error: {err}", file=sys.stderr)
+        sys.exit(2)
+    out = Path(cfg.output)
+    log.info("wrote %s, %s, %s (groups %s, %d inputs, state %d); max difference to torch: %s", out,
+             out.with_suffix(".json"), out.with_suffix(".npz"), meta["groups"], meta["inputs"]["features"][1],
+             meta["inputs"]["state"][1], meta["check"])
+
+
+if __name__ == "__main__":
+    main()

@@ -1,0 +1,203 @@
+"""The streaming estimator: per-track state for many pedestrians, one frame per call.
+
+A track is a slot in preallocated arrays (recurrent state, feature history), so a frame of N
+pedestrians is one gather, one feature pass and one network step, whatever N is.
+
+Missing frames: a track absent from a call has no step that frame; its state and feature
+history wait unchanged, and its next step differences against its last observed frame. That is
+exactly the batch model on the track's observed frames only. A track unseen for more than
+``max_age`` frames is dropped; if its id comes back it starts afresh. Missing joints are
+confidence 0 (below ``conf_threshold``); a missing pose is all-zero confidence.
+"""
+
+from __future__ import annotations
+
+import json
+from pathlib import Path
+
+import numpy as np
+
+from pedstate.features import FeatureConfig
+from pedstate.features.groups import POSE_GROUPS
+from pedstate.online.features import FeatureStream
+from pedstate.tracks.errors import InputError
+
+BACKENDS = ("numpy", "onnx", "torch")
+
+
+class OnlineEstimator:
+    """Args:
+        net: a backend with ``step(x (N, D), state (N, S)) -> (p (N,), state)`` and ``state_size``.
+        features: the feature configuration the network was trained with.
+        groups: the network's group order (its input columns); defaults to ``features.groups``.
+        max_age: frames a track may go unseen before it is dropped.
+
+    Example:
+        >>> import torch
+        >>> from pedstate.features import group_dims
+        >>> from pedstate.model import MotionStateNet
+        >>> from pedstate.online.step import TorchBackend
+        >>> cfg = FeatureConfig(groups=["box"])
+        >>> est = OnlineEstimator(TorchBackend(MotionStateNet(group_dims(cfg))), cfg)
+        >>> p = est.update(0, {}, boxes={7: [10, 10, 30, 70], 9: [50, 10, 70, 70]})
+        >>> sorted(p), all(0 <= v <= 1 for v in p.values())
+        ([7, 9], True)
+    """
+
+    def __init__(self, net, features: FeatureConfig, groups: list[str] | None = None, max_age: int = 30,
+                 capacity: int = 64):
+        if max_age < 0:
+            raise ValueError(f"max_age must be >= 0, got {max_age}")
+        self.net, self.cfg, self.max_age = net, features, max_age
+        self.groups = list(groups or features.groups)
+        self.stream = FeatureStream(features, 0, self.groups)
+        self.needs_pose = any(g in POSE_GROUPS for g in self.groups)
+        self.needs_box = "box" in self.groups
+        self.capacity, self.frame = 0, None
+        self.state = np.zeros((0, net.state_size), np.float32)
+        self.last_seen = np.zeros(0, np.int64)
+        self._free = np.zeros(0, np.int64)  # free slots, taken from the end
+        self._ids = np.zeros(0, np.int64)  # known track ids, sorted, and their slots
+        self._slots = np.zeros(0, np.int64)
+        self._grow(capacity)
+
+    @classmethod
+    def from_checkpoint(cls, path: str | Path, backend: str = "numpy", max_age: int = 30) -> OnlineEstimator:
+        """From a training checkpoint (``.ckpt``), or an exported ``.onnx`` (see ``from_export``)."""
+        if Path(path).suffix == ".onnx":
+            return cls.from_export(path, backend, max_age)
+        from pedstate.online import step
+        from pedstate.online.numpy_net import NumpyNet
+        from pedstate.online.onnx_net import OnnxNet
+        from pedstate.training.checkpoint import load_checkpoint
+
+        net, cfg, _ = load_checkpoint(path)
+        make = {"torch": lambda: step.TorchBackend(net), "onnx": lambda: OnnxNet(step.to_onnx(net)),
+                "numpy": lambda: NumpyNet(step.fold_weights(net), net.config.rnn)}
+        if backend not in make:
+            raise ValueError(f"backend must be one of {BACKENDS}, got {backend!r}")
+        return cls(make[backend](), cfg, list(net.config.group_dims), max_age)
+
+    @classmethod
+    def from_export(cls, path: str | Path, backend: str = "onnx", max_age: int = 30) -> OnlineEstimator:
+        """From ``pedstate.export`` output: model.onnx with model.json (and model.npz for numpy); no torch."""
+        from pedstate.online.numpy_net import NumpyNet
+        from pedstate.online.onnx_net import OnnxNet
+
+        path = Path(path)
+        meta_path = path.with_suffix(".json")
+        if not path.is_file() or not meta_path.is_file():
+            raise InputError(path, "export", f"needs {path.name} and {meta_path.name} side by side",
+                             "run python -m pedstate.export ckpt_path=... output=<this path>")
+        meta = json.loads(meta_path.read_text())
+        if backend == "onnx":
+            net = OnnxNet(path)
+        elif backend == "numpy":
+            net = NumpyNet.load(path.parent / meta["numpy_weights"])
+        else:
+            raise ValueError(f"an export runs on backend 'onnx' or 'numpy', got {backend!r}")
+        return cls(net, FeatureConfig(**meta["features"]), meta["groups"], max_age)
+
+    def _grow(self, n: int) -> None:
+        old = self.capacity
+        if n <= old:
+            return
+        self.stream.resize(n)
+        self.state = np.concatenate([self.state, np.zeros((n - old, self.state.shape[1]), np.float32)])
+        self.last_seen = np.concatenate([self.last_seen, np.zeros(n - old, np.int64)])
+        self._free = np.concatenate([np.arange(n - 1, old - 1, -1), self._free])
+        self.capacity = n
+
+    def reset(self) -> None:
+        """Forget every track (e.g. between clips); capacity and buffers are kept."""
+        self._ids, self._slots = self._ids[:0], self._slots[:0]
+        self._free = np.arange(self.capacity - 1, -1, -1)
+        self.frame = None
+
+    @property
+    def tracks(self) -> np.ndarray:
+        """Ids of the tracks currently held."""
+        return self._ids.copy()
+
+    def update_arrays(self, frame: int, ids, keypoints: np.ndarray | None = None,
+                      boxes: np.ndarray | None = None, ego: np.ndarray | None = None) -> np.ndarray:
+        """One frame: ids (N,) unique, keypoints (N, 17, 3), boxes (N, 4) xyxy -> p_walking (N,).
+
+        ``ego`` (N,) ego-vehicle state codes (``tracks.track.EGO``) feed the box group; None = unknown.
+        """
+        ids = np.asarray(ids)
+        n = len(ids)
+        keypoints, boxes = self._check(frame, ids, keypoints, boxes)
+        self.frame = frame
+        self._expire(frame)
+        slots, new = self._lookup(ids)
+        if n == 0:
+            return np.zeros(0, np.float32)
+        x = self.stream.step(keypoints, boxes, new, slots, ego)
+        state = self.state[slots]
+        state[new] = 0.0
+        p, state = self.net.step(x, state)
+        self.state[slots] = state
+        self.last_seen[slots] = frame
+        return p
+
+    def update(self, frame: int, poses: dict, boxes: dict | None = None) -> dict:
+        """One frame as dicts: poses {track_id: keypoints (17, 3)}, boxes {track_id: xyxy} -> {track_id: p}.
+
+        With only the box group, poses may be empty and the tracks are those of ``boxes``.
+        """
+        ids = list(poses) if poses or not boxes else list(boxes)
+        kp = np.asarray([poses[i] for i in ids], np.float32).reshape(-1, 17, 3) if poses else None
+        try:
+            bx = None if boxes is None else np.asarray([boxes[i] for i in ids], np.float32).reshape(-1, 4)
+        except KeyError as err:
+            raise KeyError(f"frame {frame}: track {err} has a pose but no box") from None
+        p = self.update_arrays(frame, np.asarray(ids) if ids else np.zeros(0, np.int64), kp, bx)
+        return dict(zip(ids, p.tolist()))
+
+    def _check(self, frame, ids, keypoints, boxes):
+        n = len(ids)
+        if self.frame is not None and frame <= self.frame:
+            raise ValueError(f"frame {frame} after frame {self.frame}: frames must increase")
+        if n and len(np.unique(ids)) != n:
+            raise ValueError(f"frame {frame}: a track id appears twice")
+        if self.needs_pose:
+            if keypoints is None:
+                raise ValueError(f"frame {frame}: groups {self.groups} need keypoints")
+            keypoints = np.asarray(keypoints, np.float32)
+            if keypoints.shape != (n, 17, 3):
+                raise ValueError(f"frame {frame}: keypoints must be (N, 17, 3) for N={n} ids, got {keypoints.shape}")
+        if self.needs_box:
+            if boxes is None:
+                raise ValueError(f"frame {frame}: the box group needs boxes")
+            boxes = np.asarray(boxes, np.float32)
+            if boxes.shape != (n, 4):
+                raise ValueError(f"frame {frame}: boxes must be (N, 4) for N={n} ids, got {boxes.shape}")
+        return keypoints, boxes
+
+    def _expire(self, frame: int) -> None:
+        stale = frame - self.last_seen[self._slots] > self.max_age
+        if stale.any():
+            self._free = np.concatenate([self._free, self._slots[stale]])
+            self._ids, self._slots = self._ids[~stale], self._slots[~stale]
+
+    def _lookup(self, ids: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
+        """Slots of the ids, allocating slots for new ones; (slots (N,), new (N,) bool)."""
+        if len(self._ids) == 0:
+            self._ids = self._ids.astype(ids.dtype)
+        pos = np.searchsorted(self._ids, ids)
+        found = np.zeros(len(ids), bool)
+        inside = pos < len(self._ids)
+        found[inside] = self._ids[pos[inside]] == ids[inside]
+        slots = np.where(found, self._slots[np.minimum(pos, len(self._slots) - 1)] if len(self._slots) else 0, -1)
+        new = ~found
+        k = int(new.sum())
+        if k:
+            if k > len(self._free):
+                self._grow(max(2 * self.capacity, self.capacity + k))
+            slots[new] = self._free[-k:][::-1]
+            self._free = self._free[:-k]
+            ids_all = np.concatenate([self._ids, ids[new]])
+            order = np.argsort(ids_all, kind="stable")
+            self._ids, self._slots = ids_all[order], np.concatenate([self._slots, slots[new]])[order]
+        return slots, new

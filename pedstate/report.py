@@ -1,0 +1,128 @@
+"""One table from a finished multirun: ``python -m pedstate.report <multirun dir>``.
+
+Writes report.md, report.csv and plots/ into that directory and prints the Markdown:
+one row per configuration (its overrides, seed excluded), mean ± std over seeds of each
+test metric, finished and failed jobs; for the feature ablation also the paper's Table III
+layout with the paper's numbers alongside, and a bar chart.
+"""
+
+from __future__ import annotations
+
+import argparse
+import csv
+import importlib.util
+import sys
+from pathlib import Path
+
+from omegaconf import OmegaConf
+
+from pedstate.evaluation.aggregate import (METRICS, TABLE_III, Row, ablation_order, baseline, fmt, group_rows,
+                                           is_ablation)
+from pedstate.evaluation.jobs import Job, collect
+
+
+def data_name(sweep_dir: Path, jobs: list[Job]) -> str:
+    for job in jobs:
+        cfg = sweep_dir / job.name / "config.yaml"
+        if cfg.is_file():
+            return str(OmegaConf.select(OmegaConf.load(cfg), "data._target_", default="?")).rsplit(".", 1)[-1]
+    return "?"
+
+
+def table(header: list[str], rows: list[list[str]]) -> list[str]:
+    return ["| " + " | ".join(header) + " |", "|" + "|".join("---" for _ in header) + "|",
+            *("| " + " | ".join(r) + " |" for r in rows)]
+
+
+def markdown(sweep_dir: Path, jobs: list[Job], rows: list[Row], shared: dict, plots: list[str]) -> str:
+    done = sum(j.finished for j in jobs)
+    data = data_name(sweep_dir, jobs)
+    lines = [f"# Sweep report: {sweep_dir.name}", "",
+             f"Data: {data}. Jobs: {len(jobs)} ({done} finished, {len(jobs) - done} failed)."
+             + (f" Shared overrides: `{' '.join(f'{k}={v}' for k, v in shared.items())}`." if shared else ""),
+             "Test metrics, mean ± sample std over seeds (n = finished jobs of the row; walking = positive class).", ""]
+    lines += table(["configuration", "finished", "failed", *(name for _, name in METRICS)],
+                   [[f"`{r.label}`", str(len(r.finished)), str(r.failed), *(fmt(*r.mean_std(m)) for m, _ in METRICS)]
+                    for r in rows])
+    base, base_bal = baseline(jobs), baseline(jobs, "balanced_accuracy")
+    if base is not None:
+        lines += ["", f"Majority baseline (always the training majority) on the same test frames: "
+                      f"accuracy {base:.3f}, balanced accuracy {base_bal:.3f}."]
+    if is_ablation(rows):
+        lines += ["", "## Table III: feature ablation (accuracy)", "",
+                  *table(["features", "paper (JAAD)", f"this sweep ({data})", "balanced acc. (this sweep)", "seeds"],
+                         [[TABLE_III[r.settings["features"]][0], f"{TABLE_III[r.settings['features']][1]:.3f}",
+                           fmt(*r.mean_std("accuracy")), fmt(*r.mean_std("balanced_accuracy")), str(len(r.finished))]
+                          for r in ablation_order(rows)])]
+        if data != "JaadSource":
+            lines += ["", "The paper's numbers are on JAAD; on other data they are a reference only."]
+    bad = [j for j in jobs if not j.finished]
+    if bad:
+        lines += ["", "## Failed jobs", "",
+                  *table(["job", "overrides", "status", "error"],
+                         [[j.name, f"`{' '.join(j.overrides)}`", j.status, (j.error.splitlines() or [""])[0][:200]]
+                          for j in bad])]
+    if plots:
+        lines += ["", "Plots: " + ", ".join(f"[{Path(p).name}]({Path(p).relative_to(sweep_dir)})" for p in plots)]
+    return "\n".join(lines) + "\n"
+
+
+def write_csv(path: Path, rows: list[Row]) -> None:
+    keys = list(dict.fromkeys(k for r in rows for k in r.settings))
+    with path.open("w", newline="") as f:
+        w = csv.writer(f)
+        w.writerow(["configuration", *keys, "finished", "failed",
+                    *(f"{m}_{s}" for m, _ in METRICS for s in ("mean", "std"))])
+        for r in rows:
+            w.writerow([r.label, *(r.settings.get(k, "") for k in keys), len(r.finished), r.failed,
+                        *(f"{v:.6f}" for m, _ in METRICS for v in r.mean_std(m))])
+
+
+def bar_charts(sweep_dir: Path, jobs: list[Job], rows: list[Row]) -> list[str]:
+    if importlib.util.find_spec("matplotlib") is None or not any(r.finished for r in rows):
+        return []
+    from pedstate.evaluation.plots import bars_figure, save
+
+    if is_ablation(rows):
+        ordered = ablation_order(rows)
+        bars = [bar_row(r, "accuracy", *TABLE_III[r.settings["features"]]) for r in ordered]
+        fig = bars_figure(bars, "accuracy", "Feature ablation (Table III)", baseline(jobs), "majority class, this sweep's test frames")
+        return [str(save(fig, sweep_dir / "plots" / "ablation.png"))]
+    bars = [bar_row(r, "balanced_accuracy", r.label) for r in rows]
+    fig = bars_figure(bars, "balanced_accuracy", sweep_dir.name, 0.5, "chance / majority")
+    return [str(save(fig, sweep_dir / "plots" / "balanced_accuracy.png"))]
+
+
+def bar_row(row: Row, metric: str, name: str, paper: float | None = None) -> dict:
+    mean, std = row.mean_std(metric)
+    return {"name": name, "mean": mean, "std": std, "paper": paper, "n": len(row.finished)}
+
+
+def report(sweep_dir: str | Path, plots: bool = True) -> str:
+    sweep_dir = Path(sweep_dir)
+    jobs = collect(sweep_dir)
+    rows, shared = group_rows(jobs)
+    pngs = bar_charts(sweep_dir, jobs, rows) if plots else []
+    md = markdown(sweep_dir, jobs, rows, shared, pngs)
+    (sweep_dir / "report.md").write_text(md)
+    write_csv(sweep_dir / "report.csv", rows)
+    return md
+
+
+def main(argv: list[str] | None = None) -> int:
+    ap = argparse.ArgumentParser(prog="python -m pedstate.report", description=__doc__.split("\n\n")[0])
+    ap.add_argument("sweep_dir", help="a multirun directory, e.g. outputs/train/multiruns/<time>_ablation_<pid>")
+    ap.add_argument("--no-plots", action="store_true", help="skip the bar chart")
+    args = ap.parse_args(argv)
+    try:
+        md = report(args.sweep_dir, plots=not args.no_plots)
+    except FileNotFoundError as err:
+        print(f"error: {err}", file=sys.stderr)
+        return 2
+    print(md)
+    print(f"written: {Path(args.sweep_dir) / 'report.md'}, {Path(args.sweep_dir) / 'report.csv'}", file=sys.stderr)
+    return 0
+
+
+if __name__ == "__main__":
+    sys.exit(main())

@@ -1,0 +1,134 @@
+"""The streaming estimator against the batch model on the same tracks (births, deaths, gaps, missing joints)."""
+
+from __future__ import annotations
+
+import numpy as np
+import pytest
+import torch
+
+from pedstate.features import extract
+from pedstate.online import OnlineEstimator
+from pedstate.online.numpy_net import NumpyNet
+from pedstate.online.onnx_net import OnnxNet
+from pedstate.online.step import TorchBackend, fold_weights, to_onnx
+from tests.checkpoints import CONFIGS, make_net
+from tests.conftest import make_track
+
+FRAMES = 60
+
+
+def backend(net, name):
+    if name == "torch":
+        return TorchBackend(net)
+    if name == "numpy":
+        return NumpyNet(fold_weights(net), net.config.rnn)
+    return OnnxNet(to_onnx(net))
+
+
+def batch_p(net, track, cfg) -> np.ndarray:
+    """The reference: MotionStateNet.forward over the whole track."""
+    feats = {g: torch.from_numpy(x)[None] for g, x in extract(track, cfg).items()}
+    with torch.no_grad():
+        logits, _ = net(feats, torch.ones(1, len(track), dtype=torch.bool))
+    return logits.softmax(-1)[0, :, 1].numpy()
+
+
+def scene() -> dict:
+    """Track id -> (full track over all frames, observed frame numbers).
+
+    Births and deaths mid-stream, gaps of a few frames, missing joints, one frame with no pose,
+    and id 3 that dies (unseen > max_age) and comes back as a new track.
+    """
+    rng = np.random.default_rng(1)
+    spans = {1: np.arange(0, 60), 2: np.r_[5:20, 23:40], 3: np.r_[10:25, 40:58], 4: np.r_[30:60],
+             5: np.r_[0:12, 13:14, 16:50]}
+    out = {}
+    for tid, frames in spans.items():
+        tr = make_track(FRAMES, walking=tid % 2 == 1, seed=tid, offset=(100.0 * tid, 200.0 + 10 * tid))
+        kp = tr.keypoints
+        kp[rng.random((FRAMES, 17)) < 0.15, 2] = 0.0  # missing joints
+        kp[FRAMES // 2, :, 2] = 0.0  # a frame with no pose at all
+        out[tid] = (tr, frames)
+    return out
+
+
+def observed(track, frames):
+    from pedstate.tracks.track import Track
+
+    return Track(track.video, track.track_id, frames, track.keypoints[frames], track.boxes[frames],
+                 track.labels[frames], track.pose_mask[frames])
+
+
+def stream(est, tracks) -> dict:
+    got = {tid: {} for tid in tracks}
+    for f in range(FRAMES):
+        ids = [tid for tid, (_, frames) in tracks.items() if f in frames]
+        kp = np.stack([tracks[t][0].keypoints[f] for t in ids]) if ids else np.zeros((0, 17, 3), np.float32)
+        bx = np.stack([tracks[t][0].boxes[f] for t in ids]) if ids else np.zeros((0, 4), np.float32)
+        for t, p in zip(ids, est.update_arrays(f, np.array(ids, np.int64), kp, bx)):
+            got[t][f] = p
+    return got
+
+
+@pytest.mark.parametrize("rnn", ["gru", "lstm"])
+@pytest.mark.parametrize("features", list(CONFIGS))
+@pytest.mark.parametrize("name", ["torch", "numpy", "onnx"])
+def test_stream_equals_batch(features, rnn, name):
+    cfg, net = CONFIGS[features], make_net(CONFIGS[features], rnn, seed=len(features))
+    tracks = scene()
+    est = OnlineEstimator(backend(net, name), cfg, list(net.config.group_dims), max_age=10, capacity=2)
+    got = stream(est, tracks)
+    for tid, (tr, frames) in tracks.items():
+        # id 3 is unseen for 15 frames > max_age: its second life is a separate batch track.
+        lives = [frames[frames < 25], frames[frames >= 40]] if tid == 3 else [frames]
+        for life in lives:
+            ref = batch_p(net, observed(tr, life), cfg)
+            out = np.array([got[tid][f] for f in life])
+            np.testing.assert_allclose(out, ref, atol=1e-5, err_msg=f"track {tid}")
+    assert np.ptp(np.concatenate([list(g.values()) for g in got.values()])) > 1e-3  # far above the tolerance: the parity check can fail
+
+
+@pytest.mark.parametrize("rnn", ["gru", "lstm"])
+def test_backends_agree_on_two_layers(rnn):
+    cfg = CONFIGS["pose_box"]
+    net = make_net(cfg, rnn, num_layers=2, hidden_size=32)
+    rng = np.random.default_rng(0)
+    x = rng.normal(size=(300, sum(net.config.group_dims.values()))).astype(np.float32)
+    s = rng.normal(size=(300, 2 * 32 * (2 if rnn == "lstm" else 1))).astype(np.float32)
+    outs = [backend(net, name).step(x, s) for name in ("torch", "numpy", "onnx")]
+    for p, st in outs[1:]:
+        np.testing.assert_allclose(p, outs[0][0], atol=1e-5)
+        np.testing.assert_allclose(st, outs[0][1], atol=1e-5)
+
+
+def test_dict_api_and_expiry():
+    cfg = CONFIGS["pose_box"]
+    net = make_net(cfg)
+    a = OnlineEstimator(backend(net, "numpy"), cfg, max_age=2)
+    b = OnlineEstimator(backend(net, "numpy"), cfg, max_age=2)
+    tracks = {"ped_a": make_track(10, seed=1), "ped_b": make_track(10, seed=2, offset=(900.0, 300.0))}
+    for f in range(6):
+        present = list(tracks) if f < 3 else ["ped_a"]
+        out = a.update(f, {t: tracks[t].keypoints[f] for t in present}, {t: tracks[t].boxes[f] for t in present})
+        arr = b.update_arrays(f, np.array(present), np.stack([tracks[t].keypoints[f] for t in present]),
+                              np.stack([tracks[t].boxes[f] for t in present]))
+        assert list(out) == present
+        np.testing.assert_allclose(list(out.values()), arr, atol=1e-7)
+    assert list(a.tracks) == ["ped_a"]  # ped_b last seen at frame 2, dropped at frame 5 (> 2 frames)
+
+
+def test_bad_calls_are_named():
+    cfg = CONFIGS["pose_box"]
+    est = OnlineEstimator(backend(make_net(cfg), "numpy"), cfg)
+    kp, bx = make_track(2).keypoints, make_track(2).boxes
+    est.update_arrays(3, [1, 2], kp, bx)
+    with pytest.raises(ValueError, match="frames must increase"):
+        est.update_arrays(3, [1, 2], kp, bx)
+    with pytest.raises(ValueError, match="appears twice"):
+        est.update_arrays(4, [1, 1], kp, bx)
+    with pytest.raises(ValueError, match="box group needs boxes"):
+        est.update_arrays(5, [1, 2], kp)
+    with pytest.raises(ValueError, match=r"\(N, 17, 3\)"):
+        est.update_arrays(6, [1], kp, bx[:1])
+    with pytest.raises(KeyError, match="no box"):
+        est.update(7, {1: kp[0], 2: kp[1]}, {1: bx[0]})

@@ -1,0 +1,177 @@
+"""Tests of the embedded synthetic dataset generator (pedstate.synthetic)."""
+
+from __future__ import annotations
+
+import json
+import xml.etree.ElementTree as ET
+from pathlib import Path
+
+import numpy as np
+import pytest
+
+from pedstate.synthetic import dataset_stats, generate
+from pedstate.synthetic import gait, skeleton
+from pedstate.synthetic.dataset import dataset_key, resolve_params
+from pedstate.tracks.keypoints import J
+
+ACTIONS = {"walking", "standing"}
+GESTURES = {"__undefined__", "greet", "yield", "rightofway", "other"}
+
+
+@pytest.fixture(scope="module")
+def small(tmp_path_factory) -> Path:
+    return generate(tmp_path_factory.mktemp("syn"), num_videos=6, seed=1, progress=False)
+
+
+@pytest.fixture(scope="module")
+def medium_stats(tmp_path_factory) -> dict:
+    d = generate(tmp_path_factory.mktemp("syn_m"), num_videos=24, seed=0, progress=False)
+    return dataset_stats(d)
+
+
+def _files(d: Path) -> dict:
+    return {str(p.relative_to(d)): p.read_bytes() for p in sorted(d.rglob("*")) if p.is_file()}
+
+
+def test_layout(small):
+    assert (small / "DONE").exists()
+    names = [f"video_{i:04d}" for i in range(1, 7)]
+    for n in names:
+        assert (small / "annotations" / f"{n}.xml").exists()
+        assert (small / "annotations_vehicle" / f"{n}_vehicle.xml").exists()
+        assert (small / "poses" / "alphapose" / f"{n}.json").exists()
+    for split in ("default", "high_visibility", "all_videos"):
+        listed = []
+        for part in ("train", "val", "test"):
+            listed += (small / "split_ids" / split / f"{part}.txt").read_text().split()
+        assert sorted(listed) == names
+
+
+def test_determinism(tmp_path, small):
+    again = generate(tmp_path, num_videos=6, seed=1, progress=False)
+    assert again.name == small.name
+    assert _files(again) == _files(small)
+
+
+def test_cache_and_keys(tmp_path):
+    d = generate(tmp_path, num_videos=2, seed=5, progress=False)
+    stamp = {p: p.stat().st_mtime_ns for p in d.rglob("*")}
+    assert generate(tmp_path, num_videos=2, seed=5, progress=False) == d
+    assert {p: p.stat().st_mtime_ns for p in d.rglob("*")} == stamp
+    assert not list(tmp_path.glob(".tmp-*"))
+    other = generate(tmp_path, num_videos=2, seed=6, progress=False)
+    assert other != d and (other / "DONE").exists()
+    assert dataset_key(resolve_params(2, 5, {"noise_scale": 0.5})) != d.name
+    assert dataset_key(resolve_params(2, 5, {"noise_scale": 1.0})) == d.name  # defaults are explicit
+    with pytest.raises(TypeError):
+        generate(tmp_path, num_videos=2, bogus=1)
+
+
+def test_annotation_xml(small):
+    root = ET.parse(small / "annotations" / "video_0001.xml").getroot()
+    assert root.findtext("version") == "1.1"
+    assert root.findtext("meta/task/name") == "video_0001"
+    size = int(root.findtext("meta/task/size"))
+    assert root.findtext("meta/task/original_size/width") == "1920"
+    assert root.findtext("meta/task/original_size/height") == "1080"
+    tracks = root.findall("track")
+    assert any(t.get("label") == "pedestrian" for t in tracks)
+    for t in tracks:
+        assert t.get("label") in ("pedestrian", "ped")
+        frames = []
+        for b in t.findall("box"):
+            attrs = {a.get("name"): a.text for a in b.findall("attribute")}
+            frames.append(int(b.get("frame")))
+            x0, y0, x1, y1 = (float(b.get(k)) for k in ("xtl", "ytl", "xbr", "ybr"))
+            assert 0 <= x0 < x1 <= 1920 and 0 <= y0 < y1 <= 1080
+            assert b.get("keyframe") == "1" and b.get("outside") == "0"
+            assert attrs["occlusion"] in ("none", "part", "full")
+            assert b.get("occluded") == str(int(attrs["occlusion"] != "none"))
+            if t.get("label") == "pedestrian":
+                assert attrs["id"].endswith("b")
+                assert attrs["action"] in ACTIONS
+                assert attrs["hand_gesture"] in GESTURES
+                assert attrs["look"] in ("looking", "not-looking")
+                assert attrs["cross"] in ("crossing", "not-crossing")
+                assert {"old_id", "reaction", "nod"} <= set(attrs)
+            else:
+                assert "action" not in attrs and not attrs["id"].endswith("b")
+        assert frames == sorted(frames) and len(set(frames)) == len(frames)
+        assert 0 <= frames[0] and frames[-1] < size
+    veh = ET.parse(small / "annotations_vehicle" / "video_0001_vehicle.xml").getroot()
+    acts = [f.get("action") for f in veh.findall("frame")]
+    assert len(acts) == size
+    assert set(acts) <= {"stopped", "moving_slow", "moving_fast", "decelerating", "accelerating"}
+
+
+def test_alphapose_json(small):
+    dets = json.loads((small / "poses" / "alphapose" / "video_0001.json").read_text())
+    assert dets
+    for d in dets:
+        assert set(d) == {"image_id", "category_id", "keypoints", "score", "box", "idx"}
+        assert d["image_id"].endswith(".jpg") and d["image_id"][:-4].isdigit()
+        assert d["category_id"] == 1 and isinstance(d["idx"], int)
+        kp = np.asarray(d["keypoints"]).reshape(17, 3)
+        assert ((kp[:, 2] >= 0) & (kp[:, 2] <= 1)).all()
+        assert len(d["box"]) == 4 and d["box"][2] > 0 and d["box"][3] > 0
+    scores = np.array([d["score"] for d in dets])
+    assert (scores > 1).mean() > 0.9 and np.median(scores) > 2.2
+
+
+def test_stats_like_jaad(medium_stats):
+    s = medium_stats
+    assert 0.75 <= s["walking_fraction"] <= 0.92
+    assert 0.1 <= s["transition_track_fraction"] <= 0.4
+    assert s["box_height_pct"]["p1"] < 50 and s["box_height_pct"]["p99"] > 400
+    assert 20 <= s["box_height_pct"]["p1"] and s["box_height_pct"]["p99"] < 700
+    assert s["track_length_pct"]["min"] >= 15 and s["short_track_fraction"] > 0.05
+    assert s["track_length_pct"]["max"] > 200
+    assert s["keypoints_inside_fraction"] > 0.97
+    assert 0.02 < s["low_conf_joint_fraction"] < 0.4
+    assert 0.8 < s["box_detection_rate"] < 1.0
+    assert s["occlusion"]["part"] > 0.03 and 0.005 < s["occlusion"]["full"] < 0.15
+    assert s["gesture_fraction"] > 0
+
+
+def test_default_size_scale(medium_stats):
+    # 24 videos here; the default 60 holds roughly 25k-40k labelled frames (a subset varies more)
+    per_video = medium_stats["frames"] / medium_stats["videos"]
+    assert 20_000 <= 60 * per_video <= 45_000
+
+
+def test_gait_cadence_and_stride():
+    leg = 0.93  # adult hip height
+    f = gait.stride_frequency(1.3, leg) * 2  # steps per second
+    assert 1.8 <= f <= 2.1
+    assert 1.2 <= gait.stride_length(1.3, leg) <= 1.5
+
+
+def test_skeleton_is_upright_and_walks():
+    from pedstate.synthetic.behaviour import simulate_person
+
+    rng = np.random.default_rng(0)
+    body = skeleton.Body.from_height(1.75)
+    m = simulate_person(rng, 90, 30.0, body, 1.3, 0.0, (0.0, 5.0), "walk")
+    z = m["coco"][..., 2]
+    assert (z[:, J["nose"]] > z[:, J["l_shoulder"]]).all()
+    assert (z[:, J["l_hip"]] > z[:, J["l_knee"]]).all() and (z[:, J["r_knee"]] > z[:, J["r_ankle"]]).all()
+    assert abs(z[:, J["nose"]].mean() - 0.93 * 1.75) < 0.1
+    assert m["extra"][:, 1:5, 2].min(axis=1).max() < 1e-6  # a foot touches the ground
+    travel = m["coco"][-1, J["l_hip"], 0] - m["coco"][0, J["l_hip"], 0]
+    assert 3.2 < travel < 4.6  # 1.3 m/s for 3 s, along heading 0 (+x)
+    # counter-phase arm swing: right arm forward when the right leg is back
+    x = m["coco"][..., 0]
+    leg = x[:, J["r_ankle"]] - x[:, J["l_ankle"]]
+    arm = x[:, J["r_wrist"]] - x[:, J["l_wrist"]]
+    if np.std(arm) > 0.02:  # not a walker with busy hands
+        assert np.corrcoef(leg, arm)[0, 1] < -0.3
+    s = simulate_person(rng, 90, 30.0, body, 1.3, 0.0, (0.0, 5.0), "stand")
+    assert np.ptp(s["coco"][:, J["l_ankle"], 0]) < 0.3 and (s["label"] == 0).all()
+
+
+def test_plot_samples(tmp_path):
+    pytest.importorskip("matplotlib")
+    from pedstate.synthetic import plot_samples
+
+    out = plot_samples(tmp_path / "fig.png")
+    assert out.exists() and out.stat().st_size > 10_000
