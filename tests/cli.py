@@ -12,9 +12,14 @@ ROOT = Path(__file__).resolve().parents[1]
 TINY = ["data.num_videos=10", "trainer.max_epochs=2", "trainer.enable_progress_bar=false"]
 
 
-def run_cli(module: str, *overrides: str, cache: Path, check: bool = True, timeout: int = 300):
-    env = {**os.environ, "PEDSTATE_CACHE": str(cache), "PYTHONUNBUFFERED": "1", "OMP_NUM_THREADS": "1"}
-    proc = subprocess.run([sys.executable, "-m", module, *overrides], cwd=ROOT, env=env,
+def cli_env(cache: Path) -> dict:
+    path = os.pathsep.join(filter(None, [str(ROOT), os.environ.get("PYTHONPATH")]))
+    return {**os.environ, "PEDSTATE_CACHE": str(cache), "PYTHONUNBUFFERED": "1", "OMP_NUM_THREADS": "1",
+            "PYTHONPATH": path}
+
+
+def run_cli(module: str, *overrides: str, cache: Path, check: bool = True, timeout: int = 300, cwd: Path = ROOT):
+    proc = subprocess.run([sys.executable, "-m", module, *overrides], cwd=cwd, env=cli_env(cache),
                           capture_output=True, text=True, timeout=timeout)
     if check and proc.returncode != 0:
         raise AssertionError(f"{module} {' '.join(overrides)} failed ({proc.returncode}):\n{proc.stderr[-4000:]}")

@@ -10,7 +10,9 @@ from pathlib import Path
 import numpy as np
 import pytest
 
+from pedstate.export import export
 from pedstate.online import OnlineEstimator
+from pedstate.tracks.errors import InputError
 from tests.checkpoints import CONFIGS, save_checkpoint
 from tests.cli import ROOT, run_cli
 from tests.conftest import make_track
@@ -20,7 +22,9 @@ NO_TORCH = """
 import json, sys
 sys.modules["torch"] = None
 import numpy as np
+from pedstate.export import export
 from pedstate.online import OnlineEstimator
+from pedstate.tracks.errors import InputError
 data = np.load(sys.argv[2])
 out = {}
 for backend in ("onnx", "numpy"):
@@ -31,10 +35,14 @@ print(json.dumps(out))
 """
 
 
+def exported_ckpt(tmp: Path) -> Path:
+    return save_checkpoint(tmp / "last.ckpt", CONFIGS["pose_box"], rnn="lstm")
+
+
 @pytest.fixture(scope="module")
 def exported(tmp_path_factory) -> tuple[Path, Path]:
     tmp = tmp_path_factory.mktemp("export")
-    ckpt = save_checkpoint(tmp / "last.ckpt", CONFIGS["pose_box"], rnn="lstm")
+    ckpt = exported_ckpt(tmp)
     out = tmp / "deploy" / "model.onnx"
     run_cli("pedstate.export", f"ckpt_path={ckpt}", f"output={out}", f"hydra.run.dir={tmp / 'run'}", cache=tmp)
     return ckpt, out
@@ -70,6 +78,7 @@ def test_exported_backends_run_without_torch_and_match(exported, tmp_path):
 def test_bad_checkpoint_is_named(tmp_path):
     bad = tmp_path / "bad.ckpt"
     bad.write_text("not a checkpoint")
-    proc = run_cli("pedstate.export", f"ckpt_path={bad}", f"output={tmp_path / 'm.onnx'}",
-                   f"hydra.run.dir={tmp_path / 'run'}", cache=tmp_path, check=False)
-    assert proc.returncode == 2 and "bad.ckpt: checkpoint: cannot be read safely" in proc.stderr
+    with pytest.raises(InputError, match="bad.ckpt: checkpoint: cannot be read safely"):
+        export(bad, tmp_path / "m.onnx")
+    with pytest.raises(ValueError, match="must end in .onnx"):
+        export(exported_ckpt(tmp_path), tmp_path / "m.bin")

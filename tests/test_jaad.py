@@ -12,6 +12,7 @@ from pedstate.data.sources import label_counts
 from pedstate.tracks.cache import TrackCache
 from pedstate.tracks.errors import InputError
 from pedstate.tracks.jaad import read_vehicle, read_video, read_videos
+from tests.conftest import ROOT
 
 
 def box(frame, x=100, action="walking", occlusion="none", w=40, h=100):
@@ -39,18 +40,20 @@ def write_tree(root, videos=("video_0001", "video_0002", "video_0003"), boxes=No
     return root
 
 
-def test_paper_protocol_frame_counts(shared_jaad, tmp_path):
-    src = JaadSource(str(shared_jaad), split="high_visibility", subsets={"train": ["train", "val"], "test": ["test"]},
-                     holdout_every=10, cache_dir=str(tmp_path))
-    data = src.load()
+PAPER = {"split": "high_visibility", "subsets": {"train": ["train", "val"], "test": ["test"]}, "holdout_every": 10}
+
+
+def test_paper_protocol_frame_counts(shared_jaad):
+    # the repository's cache: parsing JAAD cold takes ~10 s, so only the first run pays it
+    cache = str(ROOT / ".cache" / "pedstate")
+    data = JaadSource(str(shared_jaad), cache_dir=cache, **PAPER).load()
     standing, walking = label_counts(data["train"]) + label_counts(data["val"])
     assert (walking, standing) == (56950, 11007)
     assert tuple(label_counts(data["test"])[::-1]) == (43725, 6669)
     train_videos = {t.video for t in data["train"]}
     assert data["val"] and not train_videos & {t.video for t in data["val"]}
     assert all((t.ego >= 0).mean() > 0.99 for t in data["test"])  # vehicle state attached
-    warm = JaadSource(str(shared_jaad), split="high_visibility", subsets={"train": ["train", "val"], "test": ["test"]},
-                      holdout_every=10, cache_dir=str(tmp_path)).load()
+    warm = JaadSource(str(shared_jaad), cache_dir=cache, **PAPER).load()
     a, b = data["test"][5], warm["test"][5]
     assert a.key == b.key and np.array_equal(a.boxes, b.boxes) and np.array_equal(a.labels, b.labels)
 

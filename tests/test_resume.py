@@ -3,7 +3,6 @@
 from __future__ import annotations
 
 import json
-import os
 import signal
 import subprocess
 import sys
@@ -13,7 +12,7 @@ from pathlib import Path
 import pytest
 import torch
 
-from tests.cli import ROOT, TINY, run_cli
+from tests.cli import ROOT, TINY, cli_env, run_cli
 
 
 @pytest.fixture(scope="module")
@@ -40,7 +39,7 @@ def test_resumed_run_equals_uninterrupted_run(cache, tmp_path):
 @pytest.mark.parametrize("sig", [signal.SIGTERM, signal.SIGKILL])
 def test_killed_run_resumes(cache, tmp_path, sig):
     run = tmp_path / "run"
-    env = {**os.environ, "PEDSTATE_CACHE": str(cache), "OMP_NUM_THREADS": "1"}
+    env = cli_env(cache)
     args = [sys.executable, "-m", "pedstate.train", *TINY, "trainer.max_epochs=200", f"hydra.run.dir={run}"]
     proc = subprocess.Popen(args, cwd=ROOT, env=env, stdout=subprocess.PIPE, stderr=subprocess.STDOUT, text=True)
     last = run / "checkpoints" / "last.ckpt"
@@ -73,3 +72,18 @@ def test_resume_of_a_non_run_says_so(cache, tmp_path):
     assert proc.returncode == 2
     assert "not a pedstate run directory" in proc.stderr
     assert "Traceback" not in proc.stderr
+
+
+def test_simultaneous_runs_keep_apart_and_write_nowhere_else(cache, tmp_path):
+    """Two runs started in the same second, from one directory: two run directories, and
+    nothing written beside outputs/ (the cache lives where PEDSTATE_CACHE says)."""
+    args = [sys.executable, "-m", "pedstate.train", *TINY, "trainer.max_epochs=1"]
+    procs = [subprocess.Popen(args, cwd=tmp_path, env=cli_env(cache), stdout=subprocess.DEVNULL,
+                              stderr=subprocess.PIPE, text=True) for _ in range(2)]
+    for p in procs:
+        assert p.wait(timeout=300) == 0, p.stderr.read()[-3000:]
+    assert sorted(p.name for p in tmp_path.iterdir()) == ["outputs"]
+    runs = sorted((tmp_path / "outputs" / "train" / "runs").iterdir())
+    assert len(runs) == 2
+    for run in runs:
+        assert metrics(run)["run_dir"] == str(run.resolve()) or metrics(run)["run_dir"].endswith(run.name)

@@ -118,6 +118,16 @@ def test_alphapose_json(small):
     assert (scores > 1).mean() > 0.9 and np.median(scores) > 2.2
 
 
+def test_false_positives(small):
+    fp = {}
+    for f in sorted((small / "poses" / "alphapose").glob("*.json")):
+        for d in json.loads(f.read_text()):
+            if d["idx"] >= 1000:
+                fp.setdefault((f.stem, d["idx"]), set()).add(tuple(d["box"]))
+                assert d["score"] < 2.5
+    assert fp and all(len(boxes) == 1 for boxes in fp.values())  # a static spurious object
+
+
 def test_stats_like_jaad(medium_stats):
     s = medium_stats
     assert 0.75 <= s["walking_fraction"] <= 0.92

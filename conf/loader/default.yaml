@@ -6,3 +6,6 @@ min_len: 30
 flip: true
 balance: subsample  # subsample | weight | none
 num_workers: 0
+# Features on disk per track, memory-mapped (datasets larger than RAM; later runs skip parsing).
+feature_cache: false
+feature_cache_dir: ${paths.cache_dir}/features

@@ -5,3 +5,6 @@ defaults:
 
 accelerator: cpu
 devices: 2
+# PyTorch's SyncBatchNorm runs on GPUs only: on CPU each process normalises with its own
+# batch's statistics (running statistics still agree: DDP broadcasts rank 0's buffers).
+sync_batchnorm: false

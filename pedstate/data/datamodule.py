@@ -11,7 +11,10 @@ from torch.utils.data import DataLoader
 
 from pedstate.data.sources import label_counts
 from pedstate.features import FeatureConfig, group_dims
+from lightning.pytorch.overrides.distributed import UnrepeatedDistributedSampler
+
 from pedstate.sequences import TrackDataset, TrackFeatures, WindowDataset, collate
+from pedstate.sequences.cache import load_or_build
 
 log = logging.getLogger(__name__)
 BALANCE = ("subsample", "weight", "none")
@@ -23,11 +26,15 @@ class PoseDataModule(L.LightningDataModule):
         features: which feature groups to compute.
         balance: "subsample" the over-represented class's windows, "weight" the loss by
             inverse class frequency, or "none".
+        feature_cache: keep features on disk per track, memory-mapped, under
+            ``feature_cache_dir`` (``pedstate.sequences.cache``): datasets larger than RAM
+            train, and later runs skip loading the source. False: features in RAM.
     """
 
     def __init__(self, source, features: FeatureConfig, batch_size: int = 32, eval_batch_size: int = 64,
                  max_len: int = 64, min_len: int = 30, flip: bool = True, balance: str = "subsample",
-                 num_workers: int = 0, seed: int = 0):
+                 num_workers: int = 0, seed: int = 0, feature_cache: bool = False,
+                 feature_cache_dir: str = ".cache/pedstate/features"):
         super().__init__()
         if balance not in BALANCE:
             raise ValueError(f"data.balance must be one of {BALANCE}, got {balance!r}")
@@ -35,6 +42,7 @@ class PoseDataModule(L.LightningDataModule):
         self.batch_size, self.eval_batch_size = batch_size, eval_batch_size
         self.max_len, self.min_len, self.flip, self.balance = max_len, min_len, flip, balance
         self.num_workers, self.seed = num_workers, seed
+        self.feature_cache, self.feature_cache_dir = feature_cache, feature_cache_dir
         self.tracks: dict[str, list[TrackFeatures]] | None = None
 
     @property
@@ -44,12 +52,15 @@ class PoseDataModule(L.LightningDataModule):
     def setup(self, stage: str | None = None) -> None:
         if self.tracks is not None:
             return
-        raw = self.source.load()
-        if not raw.get("train"):
+        if self.feature_cache:
+            self.tracks = load_or_build(self.feature_cache_dir, self.source, self.features,
+                                        flip={"train"} if self.flip else set())
+        else:
+            self.tracks = {k: TrackFeatures.many(v, self.features, flip=self.flip and k == "train")
+                           for k, v in self.source.load().items()}
+        if not self.tracks.get("train"):
             raise ValueError("the data source yielded no training tracks")
-        self.counts = {k: label_counts(v) for k, v in raw.items()}
-        self.tracks = {k: [TrackFeatures.of(t, self.features, flip=self.flip and k == "train") for t in v]
-                       for k, v in raw.items()}
+        self.counts = {k: label_counts(v) for k, v in self.tracks.items()}
         short = sum(len(t) < self.min_len for t in self.tracks["train"])
         if short:
             log.info("train: %d tracks shorter than min_len=%d are not cut into windows", short, self.min_len)
@@ -72,8 +83,16 @@ class PoseDataModule(L.LightningDataModule):
                           generator=torch.Generator().manual_seed(self.seed * 100_003 + epoch), drop_last=False)
 
     def eval_loader(self, subset: str):
-        return DataLoader(TrackDataset(self.tracks[subset]), self.eval_batch_size, shuffle=False,
-                          collate_fn=collate, num_workers=self.num_workers)
+        # Sorted by length, each padded batch holds tracks of similar length: less padding computed.
+        ds = TrackDataset(sorted(self.tracks[subset], key=len))
+        sampler = None
+        if self.trainer is not None and self.trainer.world_size > 1:
+            # Lightning's default DistributedSampler repeats tracks to even out the processes;
+            # this one gives each track to exactly one process, so metrics count every frame once.
+            sampler = UnrepeatedDistributedSampler(ds, num_replicas=self.trainer.world_size,
+                                                   rank=self.trainer.global_rank, shuffle=False)
+        return DataLoader(ds, self.eval_batch_size, shuffle=False, sampler=sampler, collate_fn=collate,
+                          num_workers=self.num_workers)
 
     def val_dataloader(self):
         return self.eval_loader("val")

@@ -3,9 +3,10 @@
 Static features are frame-local, so the joint-major functions of ``features.pose`` (the ones
 ``extract`` uses) run on the N current rows as if they were N frames. Dynamic features need the
 previous observation of each track: its 12 distance features and 16 raw angles with their
-validity, kept per slot here; the difference is ``pose.time_diff`` itself on the (previous,
-current) pair, so the online and batch definitions cannot drift apart. Box features come from
-``BoxStream``.
+validity, kept per slot here; the difference is what ``pose.time_diff`` computes at one step
+(x_t - x_{t-1}, angles wrapped by ``pose.wrap``, 0 unless both ends are valid), written out for
+one step because time_diff's general machinery costs more than the arithmetic here. The
+parity tests hold the two to each other. Box features come from ``BoxStream``.
 """
 
 from __future__ import annotations
@@ -81,9 +82,13 @@ class FeatureStream:
         return np.ascontiguousarray(out, np.float32)
 
     def _diff(self, key, x, ok, new, slots, angular=False) -> np.ndarray:
-        """``pose.time_diff`` on the (previous, current) pair, (d, N); a new track has no previous frame."""
+        """``pose.time_diff``'s last step on (previous, current), (d, N); a new track has no previous frame."""
         prev, prev_ok = self.prev[key], self.prev_ok[key]
-        before_ok = prev_ok[slots].T & ~new
-        d = pose.time_diff(np.stack([prev[slots].T, x]), np.stack([before_ok, ok]), angular=angular)[1]
+        d = x - prev[slots].T
+        if angular:
+            d = pose.wrap(d)
+        both = prev_ok[slots].T & ok
+        both &= ~new
+        d *= both
         prev[slots], prev_ok[slots] = x.T, ok.T
-        return d
+        return d.astype(np.float32, copy=False)

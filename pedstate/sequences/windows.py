@@ -7,7 +7,8 @@ from dataclasses import dataclass
 import numpy as np
 import torch
 
-from pedstate.features import FeatureConfig, extract
+from pedstate.features import FeatureConfig
+from pedstate.features.groups import extract_many
 from pedstate.tracks.track import STANDING, WALKING, Track
 
 
@@ -23,9 +24,14 @@ class TrackFeatures:
 
     @classmethod
     def of(cls, track: Track, cfg: FeatureConfig, flip: bool = True) -> TrackFeatures:
-        feats = extract(track, cfg)
-        return cls(track.key, feats, extract(track.flipped(), cfg) if flip else feats,
-                   track.labels.astype(np.int64), track.frames)
+        return cls.many([track], cfg, flip)[0]
+
+    @classmethod
+    def many(cls, tracks: list[Track], cfg: FeatureConfig, flip: bool = True) -> list[TrackFeatures]:
+        """``of`` for a whole subset, extracted in cache-sized blocks of tracks (much faster)."""
+        feats = extract_many(tracks, cfg)
+        flipped = extract_many([t.flipped() for t in tracks], cfg) if flip else feats
+        return [cls(t.key, f, ff, t.labels.astype(np.int64), t.frames) for t, f, ff in zip(tracks, feats, flipped)]
 
     def __len__(self) -> int:
         return len(self.labels)

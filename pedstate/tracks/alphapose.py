@@ -53,6 +53,8 @@ def frame_number(image_id, path, entry: str) -> int:
 def sanitize_keypoints(kp, path, entry: str, num_joints: int = NUM_JOINTS) -> np.ndarray:
     """(J, 3) float32 with finite coordinates; non-finite joints become missing (conf 0)."""
     try:
+        if not isinstance(kp, (list, tuple, np.ndarray)):
+            raise TypeError
         kp = np.asarray(kp, dtype=np.float32)
     except (TypeError, ValueError):
         raise InputError(path, entry, "keypoints are not a list of numbers") from None

@@ -11,6 +11,7 @@ from pedstate.tracks.keypoints import FLIP_PERM, NUM_JOINTS
 WALKING, STANDING, UNKNOWN = 1, 0, -1
 LABELS = {"walking": WALKING, "standing": STANDING}
 OCCLUSION = {"none": 0, "part": 1, "full": 2}
+MAX_COORD = 1e6  # pixels; far beyond any camera, small enough that squares stay finite
 # JAAD annotations_vehicle/ actions of the ego car.
 EGO = {"stopped": 0, "moving_slow": 1, "moving_fast": 2, "decelerating": 3, "accelerating": 4}
 
@@ -45,14 +46,29 @@ class Track:
     def __post_init__(self):
         T = len(self.frames)
         self.frames = np.asarray(self.frames, dtype=np.int64)
-        self.keypoints = np.asarray(self.keypoints, dtype=np.float32).reshape(T, NUM_JOINTS, 3)
-        self.boxes = np.asarray(self.boxes, dtype=np.float32).reshape(T, 4)
+        self.keypoints = np.array(self.keypoints, dtype=np.float32).reshape(T, NUM_JOINTS, 3)  # a copy: guarded below
+        self.boxes = np.array(self.boxes, dtype=np.float32).reshape(T, 4)
         self.labels = np.asarray(self.labels, dtype=np.int8).reshape(T)
         self.pose_mask = np.asarray(self.pose_mask, dtype=bool).reshape(T)
         if self.occlusion is None:
             self.occlusion = np.zeros(T, dtype=np.int8)
         self.occlusion = np.asarray(self.occlusion, dtype=np.int8).reshape(T)
         self.ego = np.full(T, -1, np.int8) if self.ego is None else np.asarray(self.ego, np.int8).reshape(T)
+        self._guard()
+
+    def _guard(self) -> None:
+        """No NaN ever reaches the features: a joint with a non-finite coordinate or
+        confidence is missing; coordinates beyond any real image are clipped; boxes must be finite."""
+        kp = self.keypoints
+        bad = ~np.isfinite(kp).all(axis=-1)
+        if bad.any():
+            kp[bad] = 0.0
+        np.clip(kp[..., :2], -MAX_COORD, MAX_COORD, out=kp[..., :2])
+        np.clip(kp[..., 2], 0.0, 1.0, out=kp[..., 2])
+        if not np.isfinite(self.boxes).all():
+            t = int(np.flatnonzero(~np.isfinite(self.boxes).all(axis=1))[0])
+            raise ValueError(f"track {self.key}: non-finite box at frame {self.frames[t]}: {self.boxes[t].tolist()}")
+        np.clip(self.boxes, -MAX_COORD, MAX_COORD, out=self.boxes)
 
     def __len__(self) -> int:
         return len(self.frames)

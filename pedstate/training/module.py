@@ -67,7 +67,8 @@ class MotionStateModule(L.LightningModule):
         self._log_metrics(self.val_metrics, "val", prog_bar=("balanced_accuracy",))
 
     def on_test_epoch_end(self):
-        _, targets = self.test_metrics.values()
+        with self.test_metrics.sync_context():  # under DDP: every process's frames, not just its own
+            _, targets = self.test_metrics.values()
         self.test_baseline = majority_baseline(targets, self.hparams.majority_class)
         self._log_metrics(self.test_metrics, "test")
 

@@ -1,0 +1,145 @@
+"""Online estimation speed: backend x pedestrians per step, on ONE thread (torch and BLAS).
+
+Rows per backend and N in (1, 16, 256, 4096):
+  api      OnlineEstimator.update_arrays: slot lookup + features + network (what a caller pays)
+  network  the backend's step alone on ready features
+and the reference, a torch eager GRUCell network (Linear+BatchNorm+tanh per group, GRUCell,
+Linear, softmax) measured in the same run. Targets (issue 6): one pedestrian through the API at
+least 5x faster than the eager reference; 4096 pedestrians at most 1.0 us per pedestrian-step,
+with the fraction of the compute floor (FLOPs at 147 GFLOP/s, i.e. 53 kFLOP in 0.36 us).
+"""
+
+from __future__ import annotations
+
+import ctypes
+import glob
+import os
+import time
+
+import numpy as np
+
+PEAK_FLOPS = 53e3 / 0.36e-6  # one core's matmul peak as the design notes state it
+SIZES = (1, 16, 256, 4096)
+
+
+def limit_blas_threads(n: int) -> int | None:
+    """NumPy's OpenBLAS to n threads (no threadpoolctl here); returns the count now in force."""
+    import numpy
+
+    for lib in glob.glob(os.path.join(os.path.dirname(numpy.__file__), "..", "numpy.libs", "*openblas*")):
+        so = ctypes.CDLL(lib)
+        for prefix in ("scipy_openblas", "openblas"):
+            for suffix in ("64_", ""):
+                if hasattr(so, f"{prefix}_set_num_threads{suffix}"):
+                    getattr(so, f"{prefix}_set_num_threads{suffix}")(n)
+                    return getattr(so, f"{prefix}_get_num_threads{suffix}")()
+    return None
+
+
+def timeit(fn, seconds: float) -> float:
+    """Median seconds per call over 5 rounds of about ``seconds`` / 5 each."""
+    fn()
+    t0, k = time.perf_counter(), 0
+    while time.perf_counter() - t0 < 0.02:
+        fn()
+        k += 1
+    per = max(1, int(seconds / 5 / ((time.perf_counter() - t0) / k)))
+    rounds = []
+    for _ in range(5):
+        t = time.perf_counter()
+        for _ in range(per):
+            fn()
+        rounds.append((time.perf_counter() - t) / per)
+    return float(np.median(rounds))
+
+
+def eager_reference(net):
+    """The torch eager GRUCell network with the trained net's weights, (x groups, h) -> (p, h)."""
+    import torch
+
+    cell = torch.nn.GRUCell(net.rnn.input_size, net.rnn.hidden_size)
+    cell.load_state_dict({k.removesuffix("_l0"): v for k, v in net.rnn.state_dict().items()})
+    cell.eval()
+
+    def step(xs, h):
+        with torch.inference_mode():
+            e = torch.cat([torch.tanh(m.norm(m.linear(x))) for m, x in zip(net.embed.values(), xs)], dim=1)
+            h = cell(e, h)
+            return torch.softmax(net.head(h), dim=-1)[:, 1], h
+    return step
+
+
+def walking_poses(n: int, T: int, seed: int = 0) -> tuple[np.ndarray, np.ndarray]:
+    """(T, n, 17, 3) keypoints of n swinging figures (10% of joints missing) and (T, n, 4) boxes."""
+    rng = np.random.default_rng(seed)
+    base = rng.uniform(-0.3, 0.3, (17, 2)) + np.linspace(0, 1.7, 17)[:, None] * [0, 1]
+    phase = np.sin(2 * np.pi * np.arange(T)[:, None, None] / 30 + rng.uniform(0, 6, (1, n, 1)))
+    xy = base + 0.1 * phase[..., None] * rng.normal(size=(17, 1))
+    xy = xy * rng.uniform(50, 300, (1, n, 1, 1)) + rng.uniform(0, 1500, (1, n, 1, 2))
+    conf = np.where(rng.random((T, n, 17, 1)) < 0.1, 0.0, 0.9)
+    kp = np.concatenate([xy, conf], axis=-1).astype(np.float32)
+    boxes = np.concatenate([xy.min(2), xy.max(2)], axis=-1).astype(np.float32)
+    return kp, boxes
+
+
+def flops_per_step(net) -> float:
+    c = net.config
+    emb = sum(c.group_dims.values()) * c.embed_dim
+    gates = 3 if c.rnn == "gru" else 4
+    rnn = gates * c.hidden_size * (c.embed_dim * len(c.group_dims) + c.hidden_size)
+    return 2.0 * (emb + rnn + c.hidden_size * c.num_classes)
+
+
+def run(quick: bool = False) -> list[dict]:
+    import torch
+
+    from pedstate.features import FeatureConfig, group_dims
+    from pedstate.model import MotionStateNet
+    from pedstate.online import OnlineEstimator
+    from pedstate.online.numpy_net import NumpyNet
+    from pedstate.online.onnx_net import OnnxNet
+    from pedstate.online.step import TorchBackend, fold_weights, to_onnx
+
+    torch.set_num_threads(1)
+    blas = limit_blas_threads(1)
+    threads = f"torch 1, BLAS {blas if blas is not None else '?'}, ORT 1"
+    cfg = FeatureConfig()  # the paper's four pose groups (conf/features/all.yaml)
+    torch.manual_seed(0)
+    net = MotionStateNet(group_dims(cfg)).eval()
+    backends = {"numpy": NumpyNet(fold_weights(net), "gru"), "onnx": OnnxNet(to_onnx(net)), "torch": TorchBackend(net)}
+    floor_us = flops_per_step(net) / PEAK_FLOPS * 1e6
+    seconds = 0.3 if quick else 1.5
+    ref = eager_reference(net)
+    rows, eager_us = [], {}
+    for n in SIZES:
+        D, S = sum(net.config.group_dims.values()), 64
+        x = np.random.default_rng(0).normal(size=(n, D)).astype(np.float32)
+        h = np.zeros((n, S), np.float32)
+        xs, ht = torch.split(torch.from_numpy(x), list(net.config.group_dims.values()), dim=1), torch.from_numpy(h)
+        eager_us[n] = timeit(lambda: ref(xs, ht), seconds) * 1e6
+        rows.append(row("network", "torch eager GRUCell (reference)", n, eager_us[n], floor_us, threads))
+        kp, boxes = walking_poses(n, 64)
+        ids = np.arange(n) * 7 + 3
+        for name, b in backends.items():
+            rows.append(row("network", name, n, timeit(lambda: b.step(x, h), seconds) * 1e6, floor_us, threads))
+            est = OnlineEstimator(b, cfg, capacity=n)
+            clock = iter(range(10**9))
+
+            def call():
+                f = next(clock)
+                est.update_arrays(f, ids, kp[f % 64], boxes[f % 64])
+            r = row("api", name, n, timeit(call, seconds) * 1e6, floor_us, threads)
+            if n == 1 and name != "torch":
+                r["target"] = f"<= eager/5 = {eager_us[1] / 5:.1f} us"
+                r["met"] = r["us_per_call"] <= eager_us[1] / 5
+            if n == 4096 and name != "torch":
+                r["target"] = "<= 1.0 us/ped-step"
+                r["met"] = r["us_per_ped_step"] <= 1.0
+            rows.append(r)
+    return rows
+
+
+def row(kind: str, backend: str, n: int, us: float, floor_us: float, threads: str) -> dict:
+    return {"case": f"{kind} {backend} N={n}", "us_per_call": us, "us_per_ped_step": us / n,
+            "calls_per_s": 1e6 / us, "ped_steps_per_s": 1e6 * n / us, "floor_fraction": floor_us * n / us,
+            "threads": threads}

@@ -1,0 +1,138 @@
+"""Per-track features on disk, memory-mapped, so datasets larger than RAM can train.
+
+Layout of one cache entry, ``<root>/<key>/``::
+
+    meta.json                  what the entry was built from, and its subsets' sizes
+    <subset>/offsets.npy       (tracks + 1,) int64: track i is rows offsets[i]:offsets[i+1]
+    <subset>/keys.json         track keys, in order
+    <subset>/labels.npy        (frames,) int8
+    <subset>/frames.npy        (frames,) int64
+    <subset>/<group>.npy       (frames, d) float32, all tracks end to end
+    <subset>/<group>.flip.npy  the mirrored tracks' features (subsets built with flip)
+
+Arrays open with ``np.load(mmap_mode="r")``: a track's features are views that page in
+from disk as windows touch them. The key hashes the track source's description and the
+feature configuration, so a change to either builds a new entry. An entry is written to a
+temporary directory and moved into place with ``os.replace``: readers never see half an
+entry, and an entry that fails its checks (interrupted copy, damaged file) is rebuilt.
+
+Example:
+    >>> import tempfile
+    >>> from pedstate.bench.workload import GaitTracks
+    >>> from pedstate.features import FeatureConfig
+    >>> root, src = tempfile.mkdtemp(), GaitTracks(800, 300, 0)
+    >>> tracks = load_or_build(root, src, FeatureConfig(), flip={"train"})
+    >>> type(tracks["train"][0].features["angle"]).__name__
+    'memmap'
+"""
+
+from __future__ import annotations
+
+import hashlib
+import json
+import logging
+import os
+import shutil
+import tempfile
+from dataclasses import asdict
+from pathlib import Path
+
+import numpy as np
+
+from pedstate.features import FeatureConfig
+from pedstate.sequences.windows import TrackFeatures
+
+log = logging.getLogger(__name__)
+VERSION = 1  # bump when the layout or the feature code's output changes
+
+
+def describe(source) -> dict:
+    """A source's identity: ``source.cache_key()`` where it has one, else its class and settings."""
+    if hasattr(source, "cache_key"):
+        return {"key": source.cache_key()}
+    cls = type(source)
+    return {"class": f"{cls.__module__}.{cls.__qualname__}",
+            "settings": {k: str(v) for k, v in sorted(vars(source).items())}}
+
+
+def cache_key(source, cfg: FeatureConfig) -> str:
+    blob = json.dumps({"version": VERSION, "source": describe(source), "features": asdict(cfg)}, sort_keys=True)
+    return hashlib.sha256(blob.encode()).hexdigest()[:16]
+
+
+def load_or_build(root, source, cfg: FeatureConfig, flip: set[str]) -> dict[str, list[TrackFeatures]]:
+    """The cached features of ``source`` under ``cfg``; built (source loaded, features
+    extracted) on a miss. ``flip``: subsets that also store mirrored features."""
+    entry = Path(root) / cache_key(source, cfg)
+    if entry.exists():
+        try:
+            return read(entry)
+        except Exception as err:  # noqa: BLE001 (any damage means: rebuild)
+            log.warning("feature cache %s is damaged (%s); rebuilding it", entry, err)
+            shutil.rmtree(entry, ignore_errors=True)
+    raw = source.load()
+    tracks = {k: TrackFeatures.many(v, cfg, flip=k in flip) for k, v in raw.items()}
+    write(entry, tracks, {"source": describe(source), "features": asdict(cfg)})
+    log.info("feature cache written: %s", entry)
+    return read(entry)
+
+
+def write(entry: Path, tracks: dict[str, list[TrackFeatures]], about: dict) -> None:
+    entry.parent.mkdir(parents=True, exist_ok=True)
+    tmp = Path(tempfile.mkdtemp(prefix=f".{entry.name}.", dir=entry.parent))
+    try:
+        sizes = {}
+        for subset, items in tracks.items():
+            d = tmp / subset
+            d.mkdir()
+            lengths = [len(t) for t in items]
+            np.save(d / "offsets.npy", np.concatenate([[0], np.cumsum(lengths)]).astype(np.int64))
+            (d / "keys.json").write_text(json.dumps([t.key for t in items]))
+            np.save(d / "labels.npy", _cat([t.labels for t in items], np.int8))
+            np.save(d / "frames.npy", _cat([t.frames for t in items], np.int64))
+            flipped = any(t.flipped is not t.features for t in items)
+            for g in items[0].features if items else []:
+                np.save(d / f"{g}.npy", _cat([t.features[g] for t in items], np.float32))
+                if flipped:
+                    np.save(d / f"{g}.flip.npy", _cat([t.flipped[g] for t in items], np.float32))
+            sizes[subset] = {"tracks": len(items), "frames": int(sum(lengths)),
+                             "groups": list(items[0].features) if items else [], "flip": flipped}
+        (tmp / "meta.json").write_text(json.dumps({**about, "version": VERSION, "subsets": sizes}, indent=1))
+        try:
+            os.replace(tmp, entry)
+        except OSError:  # another process (a DDP rank) got there first: keep theirs
+            if not (entry / "meta.json").is_file():
+                raise
+    finally:
+        shutil.rmtree(tmp, ignore_errors=True)
+
+
+def _cat(arrays, dtype):
+    return np.concatenate(arrays).astype(dtype, copy=False) if arrays else np.zeros(0, dtype)
+
+
+def read(entry: Path) -> dict[str, list[TrackFeatures]]:
+    """Open an entry memory-mapped; raises if any part is missing or inconsistent."""
+    meta = json.loads((entry / "meta.json").read_text())
+    if meta.get("version") != VERSION:
+        raise ValueError(f"cache version {meta.get('version')} != {VERSION}")
+    out = {}
+    for subset, info in meta["subsets"].items():
+        d = entry / subset
+        off = np.load(d / "offsets.npy")
+        keys = json.loads((d / "keys.json").read_text())
+        arrays = {"labels": np.load(d / "labels.npy", mmap_mode="r"), "frames": np.load(d / "frames.npy", mmap_mode="r")}
+        for g in info["groups"]:
+            arrays[g] = np.load(d / f"{g}.npy", mmap_mode="r")
+            if info["flip"]:
+                arrays[g + "~flip"] = np.load(d / f"{g}.flip.npy", mmap_mode="r")
+        n = info["frames"]
+        if len(off) != info["tracks"] + 1 or len(keys) != info["tracks"] or off[-1] != n or \
+                any(len(a) != n for a in arrays.values()):
+            raise ValueError(f"{d}: sizes disagree with meta.json")
+        out[subset] = [TrackFeatures(
+            key, {g: arrays[g][s:e] for g in info["groups"]},
+            {g: arrays[g + "~flip" if info["flip"] else g][s:e] for g in info["groups"]},
+            arrays["labels"][s:e], arrays["frames"][s:e])
+            for key, s, e in zip(keys, off[:-1], off[1:])]  # fmt: skip
+    return out

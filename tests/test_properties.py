@@ -1,0 +1,45 @@
+"""Property-based: random and adversarial poses never make a NaN, and probabilities stay in [0, 1]."""
+
+from __future__ import annotations
+
+import numpy as np
+import torch
+from hypothesis import given, settings
+from hypothesis import strategies as st
+from hypothesis.extra.numpy import arrays
+
+from pedstate.features import FeatureConfig, extract, group_dims
+from pedstate.model import MotionStateNet
+from pedstate.tracks.track import Track
+
+ALL = FeatureConfig(groups=["position", "distance", "angle", "angle_dynamic", "box"])
+NET = MotionStateNet(group_dims(ALL)).eval()
+
+coords = st.one_of(
+    st.floats(-3000, 3000, width=32),
+    st.sampled_from([np.nan, np.inf, -np.inf, 0.0, -1e30, 1e30, 1e-30]),
+)
+confidences = st.one_of(st.floats(-1, 2, width=32), st.sampled_from([np.nan, 0.0, 1.0, 0.2]))
+
+
+@st.composite
+def tracks(draw):
+    T = draw(st.integers(1, 24))
+    xy = draw(arrays(np.float32, (T, 17, 2), elements=coords))
+    conf = draw(arrays(np.float32, (T, 17, 1), elements=confidences))
+    corner = draw(arrays(np.float32, (T, 2), elements=st.floats(-100, 2000, width=32)))
+    size = draw(arrays(np.float32, (T, 2), elements=st.floats(0, 600, width=32)))  # zero-size boxes too
+    boxes = np.concatenate([corner, corner + size], axis=1)
+    pose_mask = draw(arrays(bool, T))
+    return Track("v", "t", np.arange(T), np.concatenate([xy, conf], -1), boxes, np.zeros(T), pose_mask)
+
+
+@settings(max_examples=150, deadline=None)
+@given(tracks())
+def test_features_and_probabilities_are_finite(track):
+    feats = extract(track, ALL)
+    for g, x in feats.items():
+        assert np.isfinite(x).all(), g
+    mask = torch.ones(1, len(track), dtype=torch.bool)
+    probs = NET({g: torch.from_numpy(x)[None] for g, x in feats.items()}, mask)[0].softmax(-1)
+    assert torch.isfinite(probs).all() and (probs >= 0).all() and (probs <= 1).all()
