@@ -83,7 +83,7 @@ def position_rows(x, y, v, H):
     for c, p in enumerate((x, y)):
         np.divide(p[LIMB_JOINTS] - 0.5 * (p[ls] + p[rs]), H, out=out[:, c])
         out[:, c] *= keep
-    return out.reshape(-1, x.shape[1])
+    return out.reshape(2 * len(LIMB_JOINTS), x.shape[1])
 
 
 def distance(kp: np.ndarray, valid: np.ndarray, H: np.ndarray) -> tuple[np.ndarray, np.ndarray]:

@@ -61,8 +61,9 @@ class FrameMetrics(Metric):
         self.targets.append(labels[keep].detach().long())
 
     def values(self) -> tuple[torch.Tensor, torch.Tensor]:
-        cat = lambda x: torch.cat(x) if isinstance(x, list) else x  # noqa: E731 (synced states are tensors)
-        return cat(self.probs) if self.probs else torch.zeros(0), cat(self.targets) if self.targets else torch.zeros(0, dtype=torch.long)
+        def cat(x, dtype):  # a list while accumulating; one tensor once synced across processes
+            return x if isinstance(x, torch.Tensor) else torch.cat(x) if x else torch.zeros(0, dtype=dtype)
+        return cat(self.probs, torch.float), cat(self.targets, torch.long)
 
     def compute(self) -> dict[str, float]:
         return frame_metrics(*self.values(), self.threshold)
