@@ -7,17 +7,27 @@ Examples:
 
 from __future__ import annotations
 
+import os
+import sys
+
 import hydra
 from omegaconf import DictConfig
 
 from pedstate.config import CONFIG_PATH
+from pedstate.tracks.errors import InputError
 
 
 @hydra.main(version_base="1.3", config_path=CONFIG_PATH, config_name="evaluate")
 def main(cfg: DictConfig) -> float:
     from pedstate.evaluation.command import evaluate_checkpoint
 
-    return evaluate_checkpoint(cfg)
+    try:
+        return evaluate_checkpoint(cfg)
+    except InputError as err:  # a wrong path or file: one clear message (HYDRA_FULL_ERROR=1: traceback)
+        if os.environ.get("HYDRA_FULL_ERROR") == "1":
+            raise
+        print(f"error: {err}", file=sys.stderr)
+        sys.exit(2)
 
 
 if __name__ == "__main__":

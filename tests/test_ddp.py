@@ -36,13 +36,16 @@ def test_ddp_cpu_trains_and_scores_every_frame_once(tmp_path):
 
 @pytest.mark.parametrize("world", [2, 3, 7])
 def test_eval_shards_cover_each_track_once(world):
-    dm = PoseDataModule(GaitTracks(3000, 1500, 0), FeatureConfig(groups=["box"]))
+    dm = PoseDataModule(GaitTracks(3000, 3000, 0), FeatureConfig(groups=["box"]))
     dm.setup()
     seen = []
     for rank in range(world):
         dm.trainer = SimpleNamespace(world_size=world, global_rank=rank)
         seen += [i for i in dm.eval_loader("val").sampler]
     assert sorted(seen) == list(range(len(dm.tracks["val"])))
+    dm.trainer = SimpleNamespace(world_size=len(dm.tracks["val"]) + 1, global_rank=0)
+    with pytest.raises(ValueError, match="tracks cannot be shared"):
+        dm.eval_loader("val")
 
 
 @pytest.mark.parametrize("name,expect", [

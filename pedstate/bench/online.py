@@ -22,17 +22,16 @@ PEAK_FLOPS = 53e3 / 0.36e-6  # one core's matmul peak as the design notes state 
 SIZES = (1, 16, 256, 4096)
 
 
-def limit_blas_threads(n: int) -> int | None:
-    """NumPy's OpenBLAS to n threads (no threadpoolctl here); returns the count now in force."""
-    import numpy
-
-    for lib in glob.glob(os.path.join(os.path.dirname(numpy.__file__), "..", "numpy.libs", "*openblas*")):
+def blas_threads(n: int | None = None) -> int | None:
+    """NumPy's OpenBLAS thread count, set to n first if given (threadpoolctl is not a dependency)."""
+    for lib in glob.glob(os.path.join(os.path.dirname(np.__file__), "..", "numpy.libs", "*openblas*")):
         so = ctypes.CDLL(lib)
-        for prefix in ("scipy_openblas", "openblas"):
+        for name in ("scipy_openblas", "openblas"):
             for suffix in ("64_", ""):
-                if hasattr(so, f"{prefix}_set_num_threads{suffix}"):
-                    getattr(so, f"{prefix}_set_num_threads{suffix}")(n)
-                    return getattr(so, f"{prefix}_get_num_threads{suffix}")()
+                if hasattr(so, f"{name}_set_num_threads{suffix}"):
+                    if n is not None:
+                        getattr(so, f"{name}_set_num_threads{suffix}")(n)
+                    return getattr(so, f"{name}_get_num_threads{suffix}")()
     return None
 
 
@@ -93,6 +92,18 @@ def flops_per_step(net) -> float:
 def run(quick: bool = False) -> list[dict]:
     import torch
 
+    before = (torch.get_num_threads(), blas_threads())
+    try:
+        return measure(quick)
+    finally:  # later suites get the threads they had
+        torch.set_num_threads(before[0])
+        if before[1] is not None:
+            blas_threads(before[1])
+
+
+def measure(quick: bool) -> list[dict]:
+    import torch
+
     from pedstate.features import FeatureConfig, group_dims
     from pedstate.model import MotionStateNet
     from pedstate.online import OnlineEstimator
@@ -101,7 +112,7 @@ def run(quick: bool = False) -> list[dict]:
     from pedstate.online.step import TorchBackend, fold_weights, to_onnx
 
     torch.set_num_threads(1)
-    blas = limit_blas_threads(1)
+    blas = blas_threads(1)
     threads = f"torch 1, BLAS {blas if blas is not None else '?'}, ORT 1"
     cfg = FeatureConfig()  # the paper's four pose groups (conf/features/all.yaml)
     torch.manual_seed(0)

@@ -103,7 +103,8 @@ def step_rows(tmp: Path, quick: bool) -> list[dict]:
     steps, rounds, skip = (40, 1, 10) if quick else (150, 2, 10)  # skip: warm-up steps
     cfg = config(tmp / "step", {"train_frames": 20_000 if quick else JAAD_TRAIN_FRAMES, "val_frames": 2000},
                  "~callbacks", "trainer.max_epochs=1000", f"+trainer.max_steps={steps}",
-                 "+trainer.limit_val_batches=0", "+trainer.num_sanity_val_steps=0")
+                 "+trainer.limit_val_batches=0", "+trainer.num_sanity_val_steps=0",
+                 "+trainer.enable_checkpointing=false")
     plain, plain_w, lit, lit_w = [], [], [], []
     for _ in range(rounds):  # alternated, so drifting load on a shared machine hits both alike
         t, w = plain_loop(*build(cfg), steps)

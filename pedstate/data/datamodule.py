@@ -87,6 +87,9 @@ class PoseDataModule(L.LightningDataModule):
         ds = TrackDataset(sorted(self.tracks[subset], key=len))
         sampler = None
         if self.trainer is not None and self.trainer.world_size > 1:
+            if len(ds) < self.trainer.world_size:  # a process without a batch would hang the others
+                raise ValueError(f"{subset}: {len(ds)} tracks cannot be shared by {self.trainer.world_size} "
+                                 "processes; use fewer devices or a larger subset")
             # Lightning's default DistributedSampler repeats tracks to even out the processes;
             # this one gives each track to exactly one process, so metrics count every frame once.
             sampler = UnrepeatedDistributedSampler(ds, num_replicas=self.trainer.world_size,

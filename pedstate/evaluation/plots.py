@@ -66,16 +66,17 @@ def pr_figure(p: np.ndarray, y: np.ndarray):
 def reliability_figure(p: np.ndarray, y: np.ndarray, ece: float, bins: int = 10):
     from pedstate.evaluation.metrics import calibration_bins
 
-    fig = _figure(5.0, 5.0)
+    fig = _figure(5.0, 5.4)
     top, bottom = fig.subplots(2, 1, sharex=True, height_ratios=[3, 1])
     edges, mean_p, frac, n = calibration_bins(np.asarray(p, np.float64), y, bins)
     centres, width = (edges[:-1] + edges[1:]) / 2, edges[1] - edges[0]
     top.bar(centres, np.nan_to_num(frac), width=width * 0.9, color=WALK_COLOR, alpha=0.7,
             label="observed fraction walking")
-    top.plot(mean_p, frac, "o", color="black", ms=4, label="mean predicted P(walking) per bin")
+    top.plot(mean_p, frac, "o", color="black", ms=4, label="bin: mean predicted vs observed")
     top.plot([0, 1], [0, 1], "--", color="gray", label="perfect calibration")
-    top.set(ylabel="fraction of frames walking", ylim=(0, 1), title=f"Reliability (ECE {ece:.3f})")
-    top.legend(fontsize=8, loc="upper left")
+    top.set(ylabel="fraction of frames walking", ylim=(0, 1))
+    top.set_title(f"Reliability of P(walking), test frames (ECE {ece:.3f})", fontsize=10)
+    fig.legend(*top.get_legend_handles_labels(), loc="outside lower center", ncol=2, fontsize=7, frameon=False)
     bottom.bar(centres, n, width=width * 0.9, color="gray")
     bottom.set(xlabel="predicted P(walking)", ylabel="frames", yscale="log" if n.max() > 0 else "linear", xlim=(0, 1))
     return fig
@@ -111,7 +112,7 @@ def timelines_figure(preds: list[TrackPrediction], n: int = 6, threshold: float 
 
     handles = [*axes[0].get_legend_handles_labels()[0], Patch(color=WALK_COLOR, alpha=0.25), Patch(color=STAND_COLOR, alpha=0.25)]
     fig.legend(handles, ["truth (1 walking, 0 standing)", "predicted P(walking)", "truth walking", "truth standing"],
-               loc="outside upper center", ncol=4, fontsize=8, frameon=False)
+               loc="outside lower center", ncol=4, fontsize=8, frameon=False)
     fig.suptitle("Walking probability per track, causal (state carried from each track's first frame); "
                  "white: not scored", fontsize=9)
     return fig

@@ -20,8 +20,13 @@ from pathlib import Path
 STATUS_FILE = "status.json"
 
 
+# A mean cross-entropy above this (nats per frame: P(true class) < e^-1000 on average) is
+# no model, whatever its metrics say.
+DIVERGED_LOSS = 1e3
+
+
 class DivergedError(RuntimeError):
-    """Training ended with a non-finite loss."""
+    """Training ended with a non-finite or absurd validation loss."""
 
 
 def write_status(out: Path, **fields) -> None:
@@ -37,12 +42,12 @@ def read_status(out: Path) -> dict | None:
 
 
 def check_finite(out: Path) -> None:
-    """Raise DivergedError if the run's metrics.json holds a non-finite validation loss."""
+    """Raise DivergedError if the run's metrics.json holds a non-finite or absurd validation loss."""
     path = out / "metrics.json"
     if not path.is_file():
         return
     loss = json.loads(path.read_text()).get("val", {}).get("loss")
-    if loss is not None and not math.isfinite(loss):
+    if loss is not None and not (math.isfinite(loss) and loss < DIVERGED_LOSS):
         raise DivergedError(f"training diverged: val/loss is {loss} (see {path}); "
                             "lower optimizer.lr or check the features for outliers")
 

@@ -35,7 +35,7 @@ def valid_joints(kp: np.ndarray, conf_threshold: float) -> np.ndarray:
 # Speed: each public function below is a thin wrapper over a joint-major twin (``*_rows``)
 # that takes x, y, valid as (17, T) C-contiguous rows and returns (d, T) rows, so NumPy's
 # loops run along time instead of over 2-long coordinate axes, and joint gathers are row
-# copies. ``extract`` transposes once per track and stays joint-major until the end.
+# copies. ``extract_many`` transposes once per block of tracks and stays joint-major to the end.
 def planar(kp: np.ndarray) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
     """(T, 17, 3) keypoints -> x, y, confidence, each (17, T) C-contiguous."""
     return tuple(np.ascontiguousarray(kp[..., c].T) for c in range(3))

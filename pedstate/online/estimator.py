@@ -159,7 +159,7 @@ class OnlineEstimator:
         n = len(ids)
         if self.frame is not None and frame <= self.frame:
             raise ValueError(f"frame {frame} after frame {self.frame}: frames must increase")
-        if n and len(np.unique(ids)) != n:
+        if n > 1 and len(np.unique(ids)) != n:
             raise ValueError(f"frame {frame}: a track id appears twice")
         if self.needs_pose:
             if keypoints is None:
@@ -183,13 +183,13 @@ class OnlineEstimator:
 
     def _lookup(self, ids: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
         """Slots of the ids, allocating slots for new ones; (slots (N,), new (N,) bool)."""
-        if len(self._ids) == 0:
-            self._ids = self._ids.astype(ids.dtype)
-        pos = np.searchsorted(self._ids, ids)
-        found = np.zeros(len(ids), bool)
-        inside = pos < len(self._ids)
-        found[inside] = self._ids[pos[inside]] == ids[inside]
-        slots = np.where(found, self._slots[np.minimum(pos, len(self._slots) - 1)] if len(self._slots) else 0, -1)
+        if len(self._ids):
+            pos = np.minimum(np.searchsorted(self._ids, ids), len(self._ids) - 1)
+            found = self._ids[pos] == ids
+            slots = np.where(found, self._slots[pos], -1)
+        else:
+            self._ids = self._ids.astype(ids.dtype)  # ints or strings, as the caller's ids are
+            found, slots = np.zeros(len(ids), bool), np.full(len(ids), -1)
         new = ~found
         k = int(new.sum())
         if k:
