@@ -56,6 +56,11 @@ def markdown(sweep_dir: Path, jobs: list[Job], rows: list[Row], shared: dict, pl
                           for r in ablation_order(rows)])]
         if data != "JaadSource":
             lines += ["", "The paper's numbers are on JAAD; on other data they are a reference only."]
+    best = sweep_dir / "optimization_results.yaml"
+    if best.is_file():  # written by the Optuna sweeper
+        res = OmegaConf.load(best)
+        params = " ".join(f"{k}={v}" for k, v in (res.get("best_params") or {}).items())
+        lines += ["", f"Optuna best (objective of the job's return value): {res.get('best_value')} with `{params}`"]
     bad = [j for j in jobs if not j.finished]
     if bad:
         lines += ["", "## Failed jobs", "",
@@ -88,9 +93,24 @@ def bar_charts(sweep_dir: Path, jobs: list[Job], rows: list[Row]) -> list[str]:
         bars = [bar_row(r, "accuracy", *TABLE_III[r.settings["features"]]) for r in ordered]
         fig = bars_figure(bars, "accuracy", "Feature ablation (Table III)", baseline(jobs), "majority class, this sweep's test frames")
         return [str(save(fig, sweep_dir / "plots" / "ablation.png"))]
-    bars = [bar_row(r, "balanced_accuracy", r.label) for r in rows]
+    bars = [bar_row(r, "balanced_accuracy", short_label(r)) for r in rows]
     fig = bars_figure(bars, "balanced_accuracy", sweep_dir.name, 0.5, "chance / majority")
     return [str(save(fig, sweep_dir / "plots" / "balanced_accuracy.png"))]
+
+
+def short_label(row: Row) -> str:
+    """One line per setting, last key part only, numbers to 3 digits: fits under a bar.
+
+    >>> short_label(Row({"optimizer.lr": "0.00125206", "model": "lstm"}))
+    'lr=0.00125\\nmodel=lstm'
+    """
+    def short(v: str) -> str:
+        try:
+            return f"{float(v):.3g}" if not v.isdigit() else v
+        except ValueError:
+            return v
+
+    return "\n".join(f"{k.rsplit('.', 1)[-1]}={short(v)}" for k, v in row.settings.items()) or "all jobs"
 
 
 def bar_row(row: Row, metric: str, name: str, paper: float | None = None) -> dict:

@@ -100,7 +100,7 @@ def plain_loop(dm, module, steps: int) -> tuple[list[float], list[float]]:
 
 
 def step_rows(tmp: Path, quick: bool) -> list[dict]:
-    steps, rounds, skip = (40, 1, 10) if quick else (150, 2, 10)  # skip: warm-up steps
+    steps, rounds, skip = (80, 1, 10) if quick else (150, 2, 10)  # skip: warm-up steps
     cfg = config(tmp / "step", {"train_frames": 20_000 if quick else JAAD_TRAIN_FRAMES, "val_frames": 2000},
                  "~callbacks", "trainer.max_epochs=1000", f"+trainer.max_steps={steps}",
                  "+trainer.limit_val_batches=0", "+trainer.num_sanity_val_steps=0",

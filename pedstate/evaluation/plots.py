@@ -129,7 +129,7 @@ def bars_figure(rows: list[dict], metric: str, title: str, baseline: float | Non
     paper = np.array([np.nan if r.get("paper") is None else r["paper"] for r in rows], np.float64)
     has_paper = bool(np.isfinite(paper).any())
     w = 0.4 if has_paper else 0.6
-    ours = ax.bar(x - (w / 2 if has_paper else 0), mean, w, yerr=np.nan_to_num(std), capsize=3, color=WALK_COLOR,
+    ours = ax.bar(x - (w / 2 if has_paper else 0), mean, w, yerr=np.where(np.isfinite(std), std, np.nan), capsize=3, color=WALK_COLOR,
                   label="this sweep (mean ± std over seeds)")
     ax.bar_label(ours, [f"{m:.3f}" for m in mean], padding=2, fontsize=7)
     if has_paper:
@@ -144,7 +144,7 @@ def bars_figure(rows: list[dict], metric: str, title: str, baseline: float | Non
     ax.set_xticks(x, [f"{r['name']}\n(n={r['n']})" for r in rows], fontsize=8)
     ax.set_ylabel(f"test {metric.replace('_', ' ')}")
     ax.set_title(f"{title}: test {metric.replace('_', ' ')} (y axis from {lo:.2f})", fontsize=10)
-    ax.legend(fontsize=8, loc="upper center", bbox_to_anchor=(0.5, -0.2), ncol=1, frameon=False)
+    fig.legend(*ax.get_legend_handles_labels(), loc="outside lower center", ncol=1, fontsize=8, frameon=False)
     ax.grid(axis="y", alpha=0.3)
     return fig
 

@@ -1,0 +1,110 @@
+"""Sweeps under sweeps/: every job composes (embedded default and data=jaad), and tiny real
+multiruns through each launcher installed here survive a failing job and end in one table."""
+
+from __future__ import annotations
+
+import csv
+import json
+from pathlib import Path
+
+import pytest
+from hydra import compose, initialize_config_dir
+from hydra._internal.core_plugins.basic_sweeper import BasicSweeper
+from hydra.core.override_parser.overrides_parser import OverridesParser
+
+import pedstate.config  # noqa: F401 (registers the ${pid:} resolver)
+from pedstate.report import report
+from tests.cli import ROOT, TINY, run_cli
+
+GRID = ["ablation", "rnn", "embedding", "schedule"]
+DATA = {"default": [], "jaad": ["data=jaad", "data.root=/nonexistent/JAAD"]}  # composing reads no data
+
+
+@pytest.fixture
+def conf(monkeypatch):
+    monkeypatch.setenv("PEDSTATE_SWEEPS", str(ROOT / "sweeps"))  # found from any cwd
+    monkeypatch.chdir(ROOT.parent)
+    with initialize_config_dir(config_dir=str(ROOT / "conf"), version_base="1.3"):
+        yield lambda *o: compose("train", overrides=list(o), return_hydra_config=True)
+
+
+def planned(cfg, extra=()) -> list[list[str]]:
+    args = [f"{k}={v}" for k, v in cfg.hydra.sweeper.params.items()] + list(extra)
+    return BasicSweeper.split_arguments(OverridesParser.create().parse_overrides(args), None)[0]
+
+
+@pytest.mark.parametrize("data", DATA)
+@pytest.mark.parametrize("sweep", GRID)
+def test_every_job_of_every_sweep_composes(conf, sweep, data):
+    cfg = conf(f"sweep={sweep}", *DATA[data])
+    jobs = planned(cfg)
+    assert len(jobs) >= 12 and f"_{sweep}_" in cfg.hydra.sweep.dir
+    for job in jobs:
+        job_cfg = conf(f"sweep={sweep}", *DATA[data], *job)
+        assert job_cfg.trainer.max_epochs == 80
+        assert job_cfg.data._target_.endswith("JaadSource" if data == "jaad" else "SyntheticSource")
+    quick = conf(f"sweep={sweep}", "preset=quick")
+    assert quick.trainer.max_epochs == 1 and quick.hydra.sweeper.params.seed == "0,1"
+
+
+def test_ablation_sweep_is_table_three(conf):
+    cfg = conf("sweep=ablation")
+    groups = {}
+    for job in planned(cfg):
+        c = conf("sweep=ablation", *job)
+        groups[c.features.groups and tuple(c.features.groups), c.features.dynamic] = job
+    assert len(planned(cfg)) == 15 and len(groups) == 5  # 5 distinct feature sets x 3 seeds
+
+
+def test_optuna_search_composes_in_memory(conf):
+    cfg = conf("sweep=search")
+    assert cfg.hydra.sweeper._target_.endswith("OptunaSweeper") and cfg.hydra.sweeper.storage is None
+    assert cfg.hydra.sweeper.direction == "maximize" and "optimizer.lr" in cfg.hydra.sweeper.params
+
+
+def multirun(tmp_path, *overrides) -> tuple[Path, object]:
+    sweep = tmp_path / "multi"
+    proc = run_cli("pedstate.train", "-m", *TINY, "trainer.max_epochs=1", "plots=false", *overrides,
+                   f"hydra.sweep.dir={sweep}", cache=tmp_path / "cache", check=False, timeout=400)
+    return sweep, proc
+
+
+def read_csv(sweep: Path) -> dict[str, dict]:
+    with (sweep / "report.csv").open() as f:
+        return {r["configuration"]: r for r in csv.DictReader(f)}
+
+
+def test_basic_launcher_keeps_results_of_a_diverging_job(tmp_path):
+    # 2 healthy configs x 2 seeds, plus a learning rate that diverges (both seeds fail).
+    sweep, proc = multirun(tmp_path, "optimizer=sgd", "optimizer.lr=0.01,0.05,1e30", "seed=0,1")
+    assert proc.returncode != 0, "a failed job must make the multirun fail"
+    assert sorted(p.name for p in sweep.iterdir() if p.name.isdigit()) == [str(i) for i in range(6)]
+    md = report(sweep, plots=False)
+    rows = read_csv(sweep)
+    assert [rows[f"optimizer.lr={lr}"]["finished"] for lr in ("0.01", "0.05", "1e30")] == ["2", "2", "0"]
+    assert rows["optimizer.lr=1e30"]["failed"] == "2" and rows["optimizer.lr=1e30"]["accuracy_mean"] == "nan"
+    jobs = [json.loads((sweep / str(i) / "metrics.json").read_text())["test"]["accuracy"] for i in (0, 3)]
+    assert float(rows["optimizer.lr=0.01"]["accuracy_mean"]) == pytest.approx(sum(jobs) / 2, abs=1e-6)
+    assert "DivergedError" in md and "| `optimizer.lr=1e30` | 0 | 2 |" in md
+    assert "Shared overrides: `optimizer=sgd" in md
+
+
+@pytest.mark.parametrize("launcher", ["joblib", "submitit_local"])
+def test_parallel_launchers_survive_a_bad_override(tmp_path, launcher):
+    extra = ["hydra.launcher.n_jobs=2"] if launcher == "joblib" else ["hydra.launcher.timeout_min=5"]
+    sweep, proc = multirun(tmp_path, f"hydra/launcher={launcher}", *extra, "model.rnn=gru,bogus", "seed=0,1")
+    assert proc.returncode != 0
+    md = report(sweep, plots=False)
+    rows = read_csv(sweep)
+    assert (rows["model.rnn=gru"]["finished"], rows["model.rnn=gru"]["failed"]) == ("2", "0")
+    assert (rows["model.rnn=bogus"]["finished"], rows["model.rnn=bogus"]["failed"]) == ("0", "2")
+    assert 0.0 <= float(rows["model.rnn=gru"]["balanced_accuracy_mean"]) <= 1.0
+    assert "model.rnn must be 'gru' or 'lstm'" in md
+
+
+def test_optuna_sweeper_runs_in_memory(tmp_path):
+    sweep, proc = multirun(tmp_path, "sweep=search", "hydra.sweeper.n_trials=2")
+    assert proc.returncode == 0, proc.stderr[-2000:]
+    assert (sweep / "optimization_results.yaml").is_file()
+    md = report(sweep, plots=False)
+    assert "Jobs: 2 (2 finished, 0 failed)" in md and "Optuna best" in md
