@@ -6,6 +6,9 @@ defaults:
   - override /model: gru
   - override /features: all
 
+optimizer:
+  lr: 2e-4
+  weight_decay: 5e-4
 trainer:
   max_epochs: 80
 loader:

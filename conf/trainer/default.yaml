@@ -1,6 +1,6 @@
 _target_: lightning.Trainer
 default_root_dir: ${paths.output_dir}
-max_epochs: 20
+max_epochs: 60
 accelerator: cpu
 devices: 1
 # New window offsets, flips and class sub-sampling every epoch.
