@@ -30,8 +30,8 @@ def data_name(sweep_dir: Path, jobs: list[Job]) -> str:
 
 
 def table(header: list[str], rows: list[list[str]]) -> list[str]:
-    return ["| " + " | ".join(header) + " |", "|" + "|".join("---" for _ in header) + "|",
-            *("| " + " | ".join(r) + " |" for r in rows)]
+    line = lambda cells: "| " + " | ".join(c.replace("|", "\\|") for c in cells) + " |"  # noqa: E731
+    return [line(header), "|" + "|".join("---" for _ in header) + "|", *map(line, rows)]
 
 
 def markdown(sweep_dir: Path, jobs: list[Job], rows: list[Row], shared: dict, plots: list[str]) -> str:
@@ -40,7 +40,8 @@ def markdown(sweep_dir: Path, jobs: list[Job], rows: list[Row], shared: dict, pl
     lines = [f"# Sweep report: {sweep_dir.name}", "",
              f"Data: {data}. Jobs: {len(jobs)} ({done} finished, {len(jobs) - done} failed)."
              + (f" Shared overrides: `{' '.join(f'{k}={v}' for k, v in shared.items())}`." if shared else ""),
-             "Test metrics, mean ± sample std over seeds (n = finished jobs of the row; walking = positive class).", ""]
+             "Test metrics, mean ± sample std over seeds (n = finished jobs of the row; "
+             "walking = positive class).", ""]
     lines += table(["configuration", "finished", "failed", *(name for _, name in METRICS)],
                    [[f"`{r.label}`", str(len(r.finished)), str(r.failed), *(fmt(*r.mean_std(m)) for m, _ in METRICS)]
                     for r in rows])
@@ -60,12 +61,12 @@ def markdown(sweep_dir: Path, jobs: list[Job], rows: list[Row], shared: dict, pl
     if best.is_file():  # written by the Optuna sweeper
         res = OmegaConf.load(best)
         params = " ".join(f"{k}={v}" for k, v in (res.get("best_params") or {}).items())
-        lines += ["", f"Optuna best (objective of the job's return value): {res.get('best_value')} with `{params}`"]
+        lines += ["", f"Optuna best trial: objective {res.get('best_value')} with `{params}`"]
     bad = [j for j in jobs if not j.finished]
     if bad:
         lines += ["", "## Failed jobs", "",
                   *table(["job", "overrides", "status", "error"],
-                         [[j.name, f"`{' '.join(j.overrides)}`", j.status, (j.error.splitlines() or [""])[0][:200]]
+                         [[j.name, f"`{' '.join(j.overrides)}`", j.status, " ".join(j.error.split())[:240]]
                           for j in bad])]
     if plots:
         lines += ["", "Plots: " + ", ".join(f"[{Path(p).name}]({Path(p).relative_to(sweep_dir)})" for p in plots)]
@@ -91,7 +92,8 @@ def bar_charts(sweep_dir: Path, jobs: list[Job], rows: list[Row]) -> list[str]:
     if is_ablation(rows):
         ordered = ablation_order(rows)
         bars = [bar_row(r, "accuracy", *TABLE_III[r.settings["features"]]) for r in ordered]
-        fig = bars_figure(bars, "accuracy", "Feature ablation (Table III)", baseline(jobs), "majority class, this sweep's test frames")
+        fig = bars_figure(bars, "accuracy", "Feature ablation (Table III)", baseline(jobs),
+                          "majority class, this sweep's test frames")
         return [str(save(fig, sweep_dir / "plots" / "ablation.png"))]
     bars = [bar_row(r, "balanced_accuracy", short_label(r)) for r in rows]
     fig = bars_figure(bars, "balanced_accuracy", sweep_dir.name, 0.5, "chance / majority")

@@ -69,7 +69,7 @@ def test_image_width_sets_the_expansion_centre():
 def test_gait_energy_higher_when_width_oscillates():
     walk, _ = random_boxes(200, 5, walking=True)
     stand, _ = random_boxes(200, 5, walking=False)
-    gait = slice(DIM - 16, DIM - 1)  # the 15 log band energies
+    gait = slice(29, 44)  # the 15 log band energies
     assert box_features(walk)[100:, gait].mean() > box_features(stand)[100:, gait].mean() + 0.5
 
 
@@ -80,3 +80,15 @@ def test_box_group_in_extract_uses_ego():
     feats = extract(track, cfg)["box"]
     assert feats.shape == (60, group_dims(cfg)["box"]) and (feats[:, 2] == 1).all()  # one-hot moving_fast
     np.testing.assert_array_equal(extract(track.flipped(), cfg)["box"][:, :6], feats[:, :6])
+
+
+def test_aspect_spread_and_image_side():
+    walk, _ = random_boxes(200, 6, walking=True)
+    stand, _ = random_boxes(200, 6, walking=False)
+    std = slice(50, 54)  # std of w / h over 8, 16, 32, 64 frames
+    assert (box_features(walk)[100:, std].mean(0) > 2 * box_features(stand)[100:, std].mean(0)).all()
+    side = walk.copy()
+    side[:, [0, 2]] += 1920 - side[:, 2:3]  # flush with the right image side
+    f, g = box_features(walk), box_features(side)
+    assert (f[:, 54] > 0.5).all() and (g[:, 54] == 0).all()  # margin / h, clipped to 1
+    assert (f[:, 55] == 0).all() and (g[:, 55] == 1).all()  # fraction of the last 16 frames at the side

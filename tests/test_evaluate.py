@@ -149,7 +149,8 @@ def test_slices_partition_the_frames_and_match_frame_metrics(seed):
     ref = frame_metrics(torch.tensor(p[h < 50], dtype=torch.float32), torch.tensor(y[h < 50]))
     assert res["slices"]["height"]["<50px"] == pytest.approx(ref)
     part = sliced_metrics(p, y, h, occ)["occlusion"]["part"]
-    assert part == pytest.approx(frame_metrics(torch.tensor(p[occ == 1], dtype=torch.float32), torch.tensor(y[occ == 1])))
+    ref = frame_metrics(torch.tensor(p[occ == 1], dtype=torch.float32), torch.tensor(y[occ == 1]))
+    assert part == pytest.approx(ref)
     assert res["majority_baseline"]["recall"] == 1.0 and res["majority_baseline"]["frames"] == len(y)
     assert res["frames_predicted"] == sum(len(pr.labels) for pr in preds)
     assert HEIGHT_BINS[0] == 0 and HEIGHT_BINS[-1] == float("inf")
@@ -162,7 +163,7 @@ def test_whole_track_prediction_equals_stepping(rnn):
     torch.manual_seed(0)
     net = MotionStateNet({"position": 20, "box": 5}, rnn=rnn, hidden_size=16).eval()
     rng = np.random.default_rng(0)
-    feats = [{"position": rng.normal(size=(T, 20)).astype(np.float32), "box": rng.normal(size=(T, 5)).astype(np.float32)}
+    feats = [{g: rng.normal(size=(T, d)).astype(np.float32) for g, d in (("position", 20), ("box", 5))}
              for T in (1, 7, 30, 12)]
     probs = predict_features(net, feats, batch_size=3)  # mixed lengths, padded batches
     for f, p in zip(feats, probs):
@@ -231,7 +232,11 @@ def test_training_run_logs_figures_to_tensorboard(trained):
     assert status["status"] == "completed"
 
 
-def test_evaluate_cli_missing_checkpoint(trained, tmp_path):
-    proc = run_cli("pedstate.evaluate", f"ckpt_path={tmp_path}/nope.ckpt", f"hydra.run.dir={tmp_path}/ev",
-                   cache=trained / "cache", check=False)
-    assert proc.returncode == 2 and "nope.ckpt" in proc.stderr and "checkpoint not found" in proc.stderr
+def test_missing_checkpoint_names_the_path(tmp_path):
+    from omegaconf import OmegaConf
+
+    from pedstate.evaluation.command import evaluate_checkpoint
+
+    cfg = OmegaConf.create({"ckpt_path": str(tmp_path / "nope.ckpt"), "paths": {"output_dir": str(tmp_path)}})
+    with pytest.raises(InputError, match="nope.ckpt.*checkpoint not found"):
+        evaluate_checkpoint(cfg)

@@ -7,7 +7,8 @@ import pytest
 import torch
 
 from pedstate.features import extract
-from pedstate.online import OnlineEstimator
+from pedstate.online import OnlineEstimator, kernels
+from pedstate.online.fast_net import FastNet
 from pedstate.online.numpy_net import NumpyNet
 from pedstate.online.onnx_net import OnnxNet
 from pedstate.online.step import TorchBackend, fold_weights, to_onnx
@@ -15,6 +16,8 @@ from tests.checkpoints import CONFIGS, make_net
 from tests.conftest import make_track
 
 FRAMES = 60
+needs_numba = pytest.mark.skipif(not kernels.AVAILABLE, reason="the fast backend needs numba")
+BACKENDS = ["torch", "numpy", "onnx", pytest.param("fast", marks=needs_numba)]
 
 
 def backend(net, name):
@@ -22,6 +25,8 @@ def backend(net, name):
         return TorchBackend(net)
     if name == "numpy":
         return NumpyNet(fold_weights(net), net.config.rnn)
+    if name == "fast":
+        return FastNet(fold_weights(net), net.config.rnn)
     return OnnxNet(to_onnx(net))
 
 
@@ -72,7 +77,7 @@ def stream(est, tracks) -> dict:
 
 @pytest.mark.parametrize("rnn", ["gru", "lstm"])
 @pytest.mark.parametrize("features", list(CONFIGS))
-@pytest.mark.parametrize("name", ["torch", "numpy", "onnx"])
+@pytest.mark.parametrize("name", BACKENDS)
 def test_stream_equals_batch(features, rnn, name):
     cfg, net = CONFIGS[features], make_net(CONFIGS[features], rnn, seed=len(features))
     tracks = scene()
@@ -95,7 +100,8 @@ def test_backends_agree_on_two_layers(rnn):
     rng = np.random.default_rng(0)
     x = rng.normal(size=(300, sum(net.config.group_dims.values()))).astype(np.float32)
     s = rng.normal(size=(300, 2 * 32 * (2 if rnn == "lstm" else 1))).astype(np.float32)
-    outs = [backend(net, name).step(x, s) for name in ("torch", "numpy", "onnx")]
+    names = ["torch", "numpy", "onnx"] + (["fast"] if kernels.AVAILABLE else [])
+    outs = [backend(net, name).step(x, s) for name in names]
     for p, st in outs[1:]:
         np.testing.assert_allclose(p, outs[0][0], atol=1e-5)
         np.testing.assert_allclose(st, outs[0][1], atol=1e-5)

@@ -33,27 +33,34 @@ def planned(cfg, extra=()) -> list[list[str]]:
     return BasicSweeper.split_arguments(OverridesParser.create().parse_overrides(args), None)[0]
 
 
-@pytest.mark.parametrize("data", DATA)
+def values(cfg) -> list[str]:
+    """Each value of each swept key once, as an override (seeds aside): all values compose."""
+    params = [f"{k}={v}" for k, v in cfg.hydra.sweeper.params.items() if k != "seed"]
+    return [f"{o.get_key_element()}={v}" for o in OverridesParser.create().parse_overrides(params)
+            for v in o.sweep_string_iterator()]
+
+
 @pytest.mark.parametrize("sweep", GRID)
-def test_every_job_of_every_sweep_composes(conf, sweep, data):
-    cfg = conf(f"sweep={sweep}", *DATA[data])
-    jobs = planned(cfg)
-    assert len(jobs) >= 12 and f"_{sweep}_" in cfg.hydra.sweep.dir
-    for job in jobs:
-        job_cfg = conf(f"sweep={sweep}", *DATA[data], *job)
-        assert job_cfg.trainer.max_epochs == 80
-        assert job_cfg.data._target_.endswith("JaadSource" if data == "jaad" else "SyntheticSource")
-    quick = conf(f"sweep={sweep}", "preset=quick")
-    assert quick.trainer.max_epochs == 1 and quick.hydra.sweeper.params.seed == "0,1"
+def test_every_value_of_every_sweep_composes(conf, sweep):
+    cfg = conf(f"sweep={sweep}")
+    assert len(planned(cfg)) >= 12 and f"_{sweep}_" in cfg.hydra.sweep.dir
+    epochs = 80 if sweep == "ablation" else conf().trainer.max_epochs  # the paper's recipe / the default
+    for value in values(cfg):
+        assert conf(f"sweep={sweep}", value).trainer.max_epochs == epochs
+    # Sweeps set no data keys, so one job per data source shows they work on both.
+    for data, extra in DATA.items():
+        quick = conf(f"sweep={sweep}", "preset=quick", *extra, values(cfg)[-1])
+        assert quick.data._target_.endswith("JaadSource" if data == "jaad" else "SyntheticSource")
+        assert quick.trainer.max_epochs == 1 and quick.hydra.sweeper.params.seed == "0,1"
 
 
-def test_ablation_sweep_is_table_three(conf):
+def test_ablation_sweep_is_table_three_with_the_papers_recipe(conf):
     cfg = conf("sweep=ablation")
-    groups = {}
-    for job in planned(cfg):
-        c = conf("sweep=ablation", *job)
-        groups[c.features.groups and tuple(c.features.groups), c.features.dynamic] = job
-    assert len(planned(cfg)) == 15 and len(groups) == 5  # 5 distinct feature sets x 3 seeds
+    jobs = [conf("sweep=ablation", v) for v in values(cfg)]
+    assert len({(tuple(c.features.groups), c.features.dynamic) for c in jobs}) == 5  # the 5 feature sets
+    assert len(planned(cfg)) == 15  # x 3 seeds
+    paper = conf("experiment=paper")
+    assert all(c.optimizer.lr == paper.optimizer.lr == 2e-4 and c.scheduler == paper.scheduler for c in jobs)
 
 
 def test_optuna_search_composes_in_memory(conf):
@@ -75,18 +82,21 @@ def read_csv(sweep: Path) -> dict[str, dict]:
 
 
 def test_basic_launcher_keeps_results_of_a_diverging_job(tmp_path):
-    # 2 healthy configs x 2 seeds, plus a learning rate that diverges (both seeds fail).
-    sweep, proc = multirun(tmp_path, "optimizer=sgd", "optimizer.lr=0.01,0.05,1e30", "seed=0,1")
+    # 2 configs x 2 seeds: a healthy learning rate and one that diverges (its jobs fail after training).
+    sweep, proc = multirun(tmp_path, "optimizer=sgd", "optimizer.lr=0.01,1e+30", "seed=0,1")
     assert proc.returncode != 0, "a failed job must make the multirun fail"
-    assert sorted(p.name for p in sweep.iterdir() if p.name.isdigit()) == [str(i) for i in range(6)]
+    assert sorted(p.name for p in sweep.iterdir() if p.name.isdigit()) == ["0", "1", "2", "3"]
     md = report(sweep, plots=False)
     rows = read_csv(sweep)
-    assert [rows[f"optimizer.lr={lr}"]["finished"] for lr in ("0.01", "0.05", "1e30")] == ["2", "2", "0"]
-    assert rows["optimizer.lr=1e30"]["failed"] == "2" and rows["optimizer.lr=1e30"]["accuracy_mean"] == "nan"
-    jobs = [json.loads((sweep / str(i) / "metrics.json").read_text())["test"]["accuracy"] for i in (0, 3)]
+    assert [rows[f"optimizer.lr={lr}"]["finished"] for lr in ("0.01", "1e+30")] == ["2", "0"]
+    assert rows["optimizer.lr=1e+30"]["failed"] == "2" and rows["optimizer.lr=1e+30"]["accuracy_mean"] == "nan"
+    healthy = [d for d in sweep.iterdir() if d.name.isdigit()
+               and "optimizer.lr=0.01" in (d / ".hydra" / "overrides.yaml").read_text()]
+    jobs = [json.loads((d / "metrics.json").read_text())["test"]["accuracy"] for d in healthy]
+    assert len(jobs) == 2
     assert float(rows["optimizer.lr=0.01"]["accuracy_mean"]) == pytest.approx(sum(jobs) / 2, abs=1e-6)
-    assert "DivergedError" in md and "| `optimizer.lr=1e30` | 0 | 2 |" in md
-    assert "Shared overrides: `optimizer=sgd" in md
+    assert "DivergedError" in md and "| `optimizer.lr=1e+30` | 0 | 2 |" in md
+    assert "Shared overrides: `" in md and "optimizer=sgd" in md.split("Shared overrides")[1].split("\n")[0]
 
 
 @pytest.mark.parametrize("launcher", ["joblib", "submitit_local"])
@@ -107,4 +117,4 @@ def test_optuna_sweeper_runs_in_memory(tmp_path):
     assert proc.returncode == 0, proc.stderr[-2000:]
     assert (sweep / "optimization_results.yaml").is_file()
     md = report(sweep, plots=False)
-    assert "Jobs: 2 (2 finished, 0 failed)" in md and "Optuna best" in md
+    assert "Jobs: 2 (2 finished, 0 failed)" in md and "Optuna best trial" in md

@@ -1,12 +1,15 @@
 """Online estimation speed: backend x pedestrians per step, on ONE thread (torch and BLAS).
 
-Rows per backend and N in (1, 16, 256, 4096):
+Rows per backend (fast = the compiled numba path, when numba is installed; numpy; onnx; torch)
+and N in (1, 16, 256, 4096):
   api      OnlineEstimator.update_arrays: slot lookup + features + network (what a caller pays)
   network  the backend's step alone on ready features
 and the reference, a torch eager GRUCell network (Linear+BatchNorm+tanh per group, GRUCell,
 Linear, softmax) measured in the same run. Targets (issue 6): one pedestrian through the API at
 least 5x faster than the eager reference; 4096 pedestrians at most 1.0 us per pedestrian-step,
-with the fraction of the compute floor (FLOPs at 147 GFLOP/s, i.e. 53 kFLOP in 0.36 us).
+with the fraction of the compute floor (FLOPs at 147 GFLOP/s, i.e. 53 kFLOP in 0.36 us). Times
+are medians of wall clock (what targets use) and of this thread's CPU time (``cpu_us_per_ped_step``:
+the cost on one core when other processes share it); ``compile_s`` is numba's one-off compile.
 """
 
 from __future__ import annotations
@@ -35,21 +38,25 @@ def blas_threads(n: int | None = None) -> int | None:
     return None
 
 
-def timeit(fn, seconds: float) -> float:
-    """Median seconds per call over 5 rounds of about ``seconds`` / 5 each."""
+def timeit(fn, seconds: float) -> tuple[float, float]:
+    """Median seconds per call over 5 rounds of about ``seconds`` / 5 each: (wall clock, this thread's CPU).
+
+    On a shared machine the wall clock also counts the time other processes hold the core; the
+    CPU time is what the call costs on one core. Targets use the wall clock."""
     fn()
     t0, k = time.perf_counter(), 0
     while time.perf_counter() - t0 < 0.02:
         fn()
         k += 1
     per = max(1, int(seconds / 5 / ((time.perf_counter() - t0) / k)))
-    rounds = []
+    wall, cpu = [], []
     for _ in range(5):
-        t = time.perf_counter()
+        t, c = time.perf_counter(), time.thread_time()
         for _ in range(per):
             fn()
-        rounds.append((time.perf_counter() - t) / per)
-    return float(np.median(rounds))
+        cpu.append((time.thread_time() - c) / per)
+        wall.append((time.perf_counter() - t) / per)
+    return float(np.median(wall)), float(np.median(cpu))
 
 
 def eager_reference(net):
@@ -106,7 +113,8 @@ def measure(quick: bool) -> list[dict]:
 
     from pedstate.features import FeatureConfig, group_dims
     from pedstate.model import MotionStateNet
-    from pedstate.online import OnlineEstimator
+    from pedstate.online import OnlineEstimator, kernels
+    from pedstate.online.fast_net import FastNet
     from pedstate.online.numpy_net import NumpyNet
     from pedstate.online.onnx_net import OnnxNet
     from pedstate.online.step import TorchBackend, fold_weights, to_onnx
@@ -118,6 +126,12 @@ def measure(quick: bool) -> list[dict]:
     torch.manual_seed(0)
     net = MotionStateNet(group_dims(cfg)).eval()
     backends = {"numpy": NumpyNet(fold_weights(net), "gru"), "onnx": OnnxNet(to_onnx(net)), "torch": TorchBackend(net)}
+    compile_s = {}
+    if kernels.AVAILABLE:  # the compiled fast path (numba): first, and its compile time measured
+        t = time.perf_counter()
+        backends = {"fast": FastNet(fold_weights(net), "gru"), **backends}
+        OnlineEstimator(backends["fast"], cfg)  # compiles the feature kernel
+        compile_s["fast"] = time.perf_counter() - t
     floor_us = flops_per_step(net) / PEAK_FLOPS * 1e6
     seconds = 0.3 if quick else 1.5
     ref = eager_reference(net)
@@ -127,19 +141,22 @@ def measure(quick: bool) -> list[dict]:
         x = np.random.default_rng(0).normal(size=(n, D)).astype(np.float32)
         h = np.zeros((n, S), np.float32)
         xs, ht = torch.split(torch.from_numpy(x), list(net.config.group_dims.values()), dim=1), torch.from_numpy(h)
-        eager_us[n] = timeit(lambda: ref(xs, ht), seconds) * 1e6
-        rows.append(row("network", "torch eager GRUCell (reference)", n, eager_us[n], floor_us, threads))
+        t = timeit(lambda: ref(xs, ht), seconds)
+        eager_us[n] = t[0] * 1e6
+        rows.append(row("network", "torch eager GRUCell (reference)", n, t, floor_us, threads))
         kp, boxes = walking_poses(n, 64)
         ids = np.arange(n) * 7 + 3
         for name, b in backends.items():
-            rows.append(row("network", name, n, timeit(lambda: b.step(x, h), seconds) * 1e6, floor_us, threads))
+            rows.append(row("network", name, n, timeit(lambda: b.step(x, h), seconds), floor_us, threads))
             est = OnlineEstimator(b, cfg, capacity=n)
             clock = iter(range(10**9))
 
             def call():
                 f = next(clock)
                 est.update_arrays(f, ids, kp[f % 64], boxes[f % 64])
-            r = row("api", name, n, timeit(call, seconds) * 1e6, floor_us, threads)
+            r = row("api", name, n, timeit(call, seconds), floor_us, threads)
+            if name in compile_s:
+                r["compile_s"] = compile_s[name]
             if n == 1 and name != "torch":
                 r["target"] = f"<= eager/5 = {eager_us[1] / 5:.1f} us"
                 r["met"] = r["us_per_call"] <= eager_us[1] / 5
@@ -150,7 +167,8 @@ def measure(quick: bool) -> list[dict]:
     return rows
 
 
-def row(kind: str, backend: str, n: int, us: float, floor_us: float, threads: str) -> dict:
+def row(kind: str, backend: str, n: int, t: tuple[float, float], floor_us: float, threads: str) -> dict:
+    us, cpu_us = t[0] * 1e6, t[1] * 1e6
     return {"case": f"{kind} {backend} N={n}", "us_per_call": us, "us_per_ped_step": us / n,
-            "calls_per_s": 1e6 / us, "ped_steps_per_s": 1e6 * n / us, "floor_fraction": floor_us * n / us,
-            "threads": threads}
+            "cpu_us_per_ped_step": cpu_us / n, "calls_per_s": 1e6 / us, "ped_steps_per_s": 1e6 * n / us,
+            "floor_fraction": floor_us * n / us, "threads": threads}

@@ -86,7 +86,9 @@ def baseline(jobs: list[Job], metric: str = "accuracy") -> float | None:
 
 
 def fmt(mean: float, std: float) -> str:
-    """>>> fmt(0.8871, 0.0123), fmt(0.5, float("nan")), fmt(float("nan"), float("nan"))
+    """Mean ± std to 3 decimals; the mean alone for one seed; a dash for none.
+
+    >>> fmt(0.8871, 0.0123), fmt(0.5, float("nan")), fmt(float("nan"), float("nan"))
     ('0.887 ± 0.012', '0.500', '–')
     """
     if not np.isfinite(mean):

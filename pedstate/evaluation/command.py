@@ -4,6 +4,7 @@ from __future__ import annotations
 
 import json
 import logging
+from dataclasses import asdict
 from pathlib import Path
 
 from hydra.utils import instantiate
@@ -35,12 +36,13 @@ def evaluate_checkpoint(cfg: DictConfig) -> float:
     data = data_config(cfg)
     subsets = instantiate(data).load()
     if cfg.subset not in subsets:
-        raise InputError(cfg.ckpt_path, "subset", f"data has no subset {cfg.subset!r}", f"choose from {sorted(subsets)}")
+        raise InputError(cfg.ckpt_path, "subset", f"data has no subset {cfg.subset!r}",
+                         f"choose from {sorted(subsets)}")
     tracks = subsets[cfg.subset]
     preds = predict_tracks(net, tracks, features, cfg.batch_size)
     result = evaluate(preds, out, hp.get("majority_class", 1), cfg.threshold, cfg.plots, timelines=cfg.timelines)
     metrics = {"checkpoint": str(Path(cfg.ckpt_path).resolve()), "subset": cfg.subset,
-               "data": OmegaConf.to_container(data, resolve=True), "features": features.__dict__, **result}
+               "data": OmegaConf.to_container(data, resolve=True), "features": asdict(features), **result}
     (out / "metrics.json").write_text(json.dumps(metrics, indent=2))
     m, base, lat = result["metrics"], result["majority_baseline"], result["transition_latency_frames"]
     log.info("%s: %d tracks, %d frames scored; balanced accuracy %.3f (majority baseline %.3f), accuracy %.3f, "

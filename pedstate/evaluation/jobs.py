@@ -9,7 +9,6 @@ stayed "running" was killed; a job the sweep planned but never started has no di
 from __future__ import annotations
 
 import json
-import logging
 from dataclasses import dataclass, field
 from pathlib import Path
 
@@ -17,7 +16,6 @@ from omegaconf import OmegaConf
 
 from pedstate.evaluation.status import read_status
 
-log = logging.getLogger(__name__)
 FINISHED = "completed"
 
 
@@ -80,9 +78,9 @@ def collect(sweep_dir: str | Path) -> list[Job]:
     jobs = [read_job(d) for d in sweep_dir.iterdir()
             if (d / ".hydra" / "overrides.yaml").is_file()]
     planned = planned_jobs(sweep_dir)
-    if planned:
-        names = {j.name for j in jobs}
-        jobs += [Job(str(i), o, "not started") for i, o in enumerate(planned) if str(i) not in names]
+    if planned:  # matched by overrides, whatever hydra.sweep.subdir names the directories
+        ran = {frozenset(j.overrides) for j in jobs}
+        jobs += [Job(str(i), o, "not started") for i, o in enumerate(planned) if frozenset(o) not in ran]
     jobs.sort(key=lambda j: _order(j.name))
     if not jobs:
         raise FileNotFoundError(f"{sweep_dir}: no job directories (with .hydra/overrides.yaml) found; "

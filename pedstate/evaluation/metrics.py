@@ -111,7 +111,9 @@ def flicker(preds: list[TrackPrediction], threshold: float = 0.5) -> dict:
 
 
 def height_bin_names(edges=HEIGHT_BINS) -> list[str]:
-    """>>> height_bin_names((0, 50, float("inf")))
+    """Names of box-height bins.
+
+    >>> height_bin_names((0, 50, float("inf")))
     ['<50px', '>=50px']
     """
     names = []

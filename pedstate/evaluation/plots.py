@@ -110,7 +110,8 @@ def timelines_figure(preds: list[TrackPrediction], n: int = 6, threshold: float 
     axes[-1].set_xlabel("frame")
     from matplotlib.patches import Patch
 
-    handles = [*axes[0].get_legend_handles_labels()[0], Patch(color=WALK_COLOR, alpha=0.25), Patch(color=STAND_COLOR, alpha=0.25)]
+    handles = [*axes[0].get_legend_handles_labels()[0], Patch(color=WALK_COLOR, alpha=0.25),
+               Patch(color=STAND_COLOR, alpha=0.25)]
     fig.legend(handles, ["truth (1 walking, 0 standing)", "predicted P(walking)", "truth walking", "truth standing"],
                loc="outside lower center", ncol=4, fontsize=8, frameon=False)
     fig.suptitle("Walking probability per track, causal (state carried from each track's first frame); "
@@ -129,8 +130,8 @@ def bars_figure(rows: list[dict], metric: str, title: str, baseline: float | Non
     paper = np.array([np.nan if r.get("paper") is None else r["paper"] for r in rows], np.float64)
     has_paper = bool(np.isfinite(paper).any())
     w = 0.4 if has_paper else 0.6
-    ours = ax.bar(x - (w / 2 if has_paper else 0), mean, w, yerr=np.where(np.isfinite(std), std, np.nan), capsize=3, color=WALK_COLOR,
-                  label="this sweep (mean ± std over seeds)")
+    ours = ax.bar(x - (w / 2 if has_paper else 0), mean, w, yerr=std, capsize=3, color=WALK_COLOR,
+                  label="this sweep (mean ± std over seeds)")  # NaN std (one seed): no error bar
     ax.bar_label(ours, [f"{m:.3f}" for m in mean], padding=2, fontsize=7)
     if has_paper:
         theirs = ax.bar(x + w / 2, paper, w, color="#999999", label="paper (JAAD)")

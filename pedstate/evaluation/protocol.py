@@ -10,8 +10,10 @@ import importlib.util
 import logging
 from pathlib import Path
 
+import numpy as np
+
 from pedstate.evaluation.metrics import evaluate_predictions, scored_frames
-from pedstate.evaluation.predict import TrackPrediction
+from pedstate.evaluation.predict import TrackPrediction, predict_features
 
 log = logging.getLogger(__name__)
 
@@ -56,14 +58,17 @@ def after_training(net, dm, out_dir: Path, loggers=(), step: int = 0, plots: boo
     The datamodule keeps features, not boxes, so slices by box height and occlusion are
     left to ``python -m pedstate.evaluate`` on the run's checkpoint.
     """
-    import numpy as np
-
-    from pedstate.evaluation.predict import predict_features
-
     tracks = dm.tracks["test"]
-    probs = predict_features(net, [t.features for t in tracks], dm.eval_batch_size)
-    preds = [TrackPrediction(t.key, t.frames, p, t.labels, None, None) for t, p in zip(tracks, probs)]
     if not any(np.any(t.labels >= 0) for t in tracks):
         log.warning("no scored test frame: no evaluation")
         return {}
-    return evaluate(preds, out_dir, dm.majority_class, plots=plots, loggers=loggers, step=step)
+    probs = predict_features(net, [t.features for t in tracks], dm.eval_batch_size)
+    preds = [TrackPrediction(t.key, t.frames, p, t.labels, None, None) for t, p in zip(tracks, probs)]
+    result = evaluate(preds, out_dir, dm.majority_class, plots=False)
+    if plots:
+        try:  # a figure must never cost a finished run its metrics.json
+            result["plots"] = write_plots(preds, result, Path(out_dir) / "plots", loggers, step)
+        except Exception as err:  # noqa: BLE001 (matplotlib and TensorBoard raise many types)
+            log.warning("plots failed, metrics kept: %s: %s", type(err).__name__, err)
+            result["plots_error"] = f"{type(err).__name__}: {err}"
+    return result

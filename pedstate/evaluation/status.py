@@ -52,6 +52,23 @@ def check_finite(out: Path) -> None:
                             "lower optimizer.lr or check the features for outliers")
 
 
+def describe(err: BaseException) -> str:
+    """The error in one line, the root cause first (Hydra wraps errors of instantiated targets).
+
+    >>> try:
+    ...     try:
+    ...         raise ValueError("model.rnn must be 'gru' or 'lstm'")
+    ...     except ValueError as e:
+    ...         raise RuntimeError("Error in call to target 'MotionStateNet'") from e
+    ... except RuntimeError as e:
+    ...     describe(e)
+    "ValueError: model.rnn must be 'gru' or 'lstm' (in RuntimeError: Error in call to target 'MotionStateNet')"
+    """
+    one_line = lambda e: " ".join(f"{type(e).__name__}: {e}".split())  # noqa: E731
+    cause = err.__cause__
+    return f"{one_line(cause)} (in {one_line(err)})" if cause is not None else one_line(err)
+
+
 def recorded(task):
     """Decorate a task ``f(cfg, ...)`` whose run directory is ``cfg.paths.output_dir``."""
 
@@ -64,7 +81,7 @@ def recorded(task):
             result = task(cfg, *args, **kwargs)
             check_finite(out)
         except BaseException as err:  # KeyboardInterrupt and SystemExit are failures too
-            write_status(out, status="failed", error=f"{type(err).__name__}: {err}",
+            write_status(out, status="failed", error=describe(err),
                          traceback=traceback.format_exc(limit=8), seconds=round(time.time() - started, 2))
             raise
         write_status(out, status="completed", objective=result, seconds=round(time.time() - started, 2))

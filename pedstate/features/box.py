@@ -18,6 +18,12 @@ Per frame (all motion in units of the box height, so scale does not matter):
   gait    15   log energy over the last 32 frames of 3 band-passes (periods ~4-12, 8-24, 16-48
                frames) of log w, log h, aspect, x and y displacement / h
   age      1   min(frames seen, 32) / 32: how full the windows are
+  aspect   9   mean aspect over the last 4, 8, 16, 32, 64 frames and its std over 8, 16, 32, 64:
+               legs apart widen the box, so walking raises the mean and the spread of w / h
+  edge     2   distance to the nearer image side / h (clipped to 1) and the fraction of the last 16
+               frames touching it: a box cut by the image border shrinks for reasons other than gait
+  long     8   over the last 64 and 128 frames: mean d cx / h, its magnitude, mean d log h, mean |d cx| / h
+  age      2   min(frames seen, 64) / 64 and min(frames seen, 256) / 256
 """
 
 from __future__ import annotations
@@ -30,20 +36,33 @@ NUM_EGO = len(EGO) + 1  # + unknown
 BANDS = ((2, 6), (4, 12), (8, 24))  # band-pass = mean over last a frames - mean over last b frames
 SMOOTH = (8, 32)
 ENERGY = 32  # window of the band energies
-LEVEL1 = tuple(sorted({w for b in BANDS for w in b} | set(SMOOTH) | {ENERGY}))  # windows over the signals
+ASPECT_MEAN, ASPECT_STD = (4, 8, 16, 32, 64), (8, 16, 32, 64)
+EDGE, EDGE_WINDOW = 0.02, 16  # touching the image side: within 2% of the box height
+LONG = (64, 128)
+AGES = (32, 64, 256)  # saturation lengths of the age features (the first is the windows' fill)
+LEVEL1 = tuple(sorted({w for b in BANDS for w in b} | set(SMOOTH) | {ENERGY, EDGE_WINDOW}
+                      | set(ASPECT_MEAN) | set(ASPECT_STD) | set(LONG)))  # windows over the signals
 HIST = max(LEVEL1)
-DIM = NUM_EGO + 3 + 2 * 3 + 12 + 2 + 5 * len(BANDS) + 1
-NUM_SIGNALS = 12  # vx, vy, vh, log w, log h, aspect, px, py, rx, ry, |rx|, |ry|
+DIM = NUM_EGO + 3 + 2 * 3 + 12 + 2 + 5 * len(BANDS) + len(ASPECT_MEAN) + len(ASPECT_STD) + 2 + 4 * len(LONG) + len(AGES)
+# vx, vy, vh, log w, log h, aspect, px, py, rx, ry, |rx|, |ry|, aspect^2, |vx|, at image side
+NUM_SIGNALS = 15
 HORIZON = 9 / 32  # image centre height / width (16:9 frames)
 
 
-def signals(boxes: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
-    """(T, 4) boxes -> (T, 3) [cx, cy, log h] and (T, 3) shape [log w, log h, aspect]."""
+def signals(boxes: np.ndarray, image_width: float) -> tuple[np.ndarray, np.ndarray]:
+    """(T, 4) boxes -> (T, 3) [cx, cy, log h] and (T, 4) shape [log w, log h, aspect, side margin / h]."""
     b = boxes.astype(np.float64)
     w = np.maximum(b[:, 2] - b[:, 0], 1.0)
     h = np.maximum(b[:, 3] - b[:, 1], 1.0)
     cur = np.column_stack([0.5 * (b[:, 0] + b[:, 2]), 0.5 * (b[:, 1] + b[:, 3]), np.log(h)])
-    return cur, np.column_stack([np.log(w), np.log(h), w / h])
+    margin = np.clip(np.minimum(b[:, 0], image_width - b[:, 2]) / h, 0.0, 1.0)
+    return cur, np.column_stack([np.log(w), np.log(h), w / h, margin])
+
+
+def rows(vel: np.ndarray, shape: np.ndarray, pos: np.ndarray, cur: np.ndarray, image_width: float) -> np.ndarray:
+    """(N, NUM_SIGNALS) per-frame signals whose window means the features use."""
+    return np.column_stack([vel, shape[:, :3], pos, residual(cur, vel, image_width), shape[:, 2] ** 2,
+                            np.abs(vel[:, 0]), shape[:, 3] < EDGE])
 
 
 def assemble(vel: np.ndarray, shape: np.ndarray, means: dict, energy: np.ndarray,
@@ -53,11 +72,15 @@ def assemble(vel: np.ndarray, shape: np.ndarray, means: dict, energy: np.ndarray
     onehot[np.arange(len(ego)), np.where(ego < 0, NUM_EGO - 1, ego)] = 1.0
     aspect = shape[:, 2:3]
     short, long = means[SMOOTH[0]], means[SMOOTH[1]]
+    std = [np.sqrt(np.maximum(means[W][:, 12] - means[W][:, 5] ** 2, 0.0) + 1e-6) for W in ASPECT_STD]
+    slow = [np.column_stack([means[W][:, 0], np.abs(means[W][:, 0]), means[W][:, 2], means[W][:, 13]]) for W in LONG]
     return np.column_stack([
         onehot, vel, short[:, :3], long[:, :3],
         short[:, 8:10], long[:, 8:10], np.abs(short[:, 8:10]), np.abs(long[:, 8:10]), np.abs(long[:, :2]), long[:, 10:12],
         aspect, aspect - means[ENERGY][:, 5:6],
         np.log(energy + 1e-6), np.minimum(age, ENERGY)[:, None] / ENERGY,
+        *[means[W][:, 5] for W in ASPECT_MEAN], *std, shape[:, 3], means[EDGE_WINDOW][:, 14], *slow,
+        *[np.minimum(age, A) / A for A in AGES[1:]],
     ]).astype(np.float32)  # fmt: skip
 
 
@@ -88,16 +111,16 @@ def box_features(boxes: np.ndarray, ego: np.ndarray | None = None, image_width: 
         >>> t = np.arange(60)
         >>> boxes = np.column_stack([t, 0 * t, t + 20 + 3 * np.sin(t / 2.4), 0 * t + 60])
         >>> box_features(boxes).shape
-        (60, 45)
+        (60, 66)
     """
     T = len(boxes)
     ego = np.full(T, -1) if ego is None else np.asarray(ego)
-    cur, shape = signals(boxes)
+    cur, shape = signals(boxes, image_width)
     vel = np.zeros((T, 3))
     vel[1:] = np.diff(cur, axis=0)
     vel[1:, :2] /= np.exp(cur[1:, 2:3])
     pos = np.cumsum(vel[:, :2], axis=0)
-    means = window_means(np.column_stack([vel, shape, pos, residual(cur, vel, image_width)]), LEVEL1)
+    means = window_means(rows(vel, shape, pos, cur, image_width), LEVEL1)
     band = band_signals(means)
     energy = window_means(band**2, (ENERGY,))[ENERGY]
     return assemble(vel, shape, means, energy, ego, np.arange(1, T + 1))
@@ -165,13 +188,12 @@ class BoxStream:
         ego = np.full(len(idx), -1) if ego is None else np.asarray(ego)
         self.t[idx] = np.where(new, 0, self.t[idx])
         t = self.t[idx]
-        cur, shape = signals(boxes)
+        cur, shape = signals(boxes, self.image_width)
         vel = cur - self.prev[idx, :3]
         vel[:, :2] /= np.exp(cur[:, 2:3])
         vel[new] = 0.0
         pos = np.where(new[:, None], 0.0, self.prev[idx, 3:]) + vel[:, :2]
-        rows = np.column_stack([vel, shape, pos, residual(cur, vel, self.image_width)])
-        means = self.level1.step(rows, t, idx, LEVEL1)
+        means = self.level1.step(rows(vel, shape, pos, cur, self.image_width), t, idx, LEVEL1)
         band = band_signals(means)
         energy = self.level2.step(band**2, t, idx, (ENERGY,))[ENERGY]
         self.prev[idx] = np.column_stack([cur, pos])

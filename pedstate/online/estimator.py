@@ -22,7 +22,14 @@ from pedstate.features.groups import POSE_GROUPS
 from pedstate.online.features import FeatureStream
 from pedstate.tracks.errors import InputError
 
-BACKENDS = ("numpy", "onnx", "torch")
+BACKENDS = ("fast", "numpy", "onnx", "torch")
+
+
+def default_backend() -> str:
+    """``fast`` (compiled kernels) where numba is importable, else ``numpy``."""
+    from pedstate.online import kernels
+
+    return "fast" if kernels.AVAILABLE else "numpy"
 
 
 class OnlineEstimator:
@@ -50,7 +57,8 @@ class OnlineEstimator:
             raise ValueError(f"max_age must be >= 0, got {max_age}")
         self.net, self.cfg, self.max_age = net, features, max_age
         self.groups = list(groups or features.groups)
-        self.stream = FeatureStream(features, 0, self.groups)
+        self.stream = FeatureStream(features, 0, self.groups, jit=getattr(net, "jit", False))
+        self._in_place = hasattr(net, "step_slots")  # updates the slot rows itself: no gather/scatter here
         self.needs_pose = any(g in POSE_GROUPS for g in self.groups)
         self.needs_box = "box" in self.groups
         self.capacity, self.frame = 0, None
@@ -59,28 +67,35 @@ class OnlineEstimator:
         self._free = np.zeros(0, np.int64)  # free slots, taken from the end
         self._ids = np.zeros(0, np.int64)  # known track ids, sorted, and their slots
         self._slots = np.zeros(0, np.int64)
+        self._next_expiry = 0  # no track can be stale before this frame
         self._grow(capacity)
 
     @classmethod
-    def from_checkpoint(cls, path: str | Path, backend: str = "numpy", max_age: int = 30) -> OnlineEstimator:
-        """From a training checkpoint (``.ckpt``), or an exported ``.onnx`` (see ``from_export``)."""
+    def from_checkpoint(cls, path: str | Path, backend: str = "auto", max_age: int = 30) -> OnlineEstimator:
+        """From a training checkpoint (``.ckpt``), or an exported ``.onnx`` (see ``from_export``).
+
+        ``backend``: one of ``BACKENDS``, or ``auto`` (``default_backend()``)."""
+        backend = default_backend() if backend == "auto" else backend
         if Path(path).suffix == ".onnx":
             return cls.from_export(path, backend, max_age)
         from pedstate.online import step
+        from pedstate.online.fast_net import FastNet
         from pedstate.online.numpy_net import NumpyNet
         from pedstate.online.onnx_net import OnnxNet
         from pedstate.training.checkpoint import load_checkpoint
 
         net, cfg, _ = load_checkpoint(path)
         make = {"torch": lambda: step.TorchBackend(net), "onnx": lambda: OnnxNet(step.to_onnx(net)),
-                "numpy": lambda: NumpyNet(step.fold_weights(net), net.config.rnn)}
+                "numpy": lambda: NumpyNet(step.fold_weights(net), net.config.rnn),
+                "fast": lambda: FastNet(step.fold_weights(net), net.config.rnn)}
         if backend not in make:
             raise ValueError(f"backend must be one of {BACKENDS}, got {backend!r}")
         return cls(make[backend](), cfg, list(net.config.group_dims), max_age)
 
     @classmethod
     def from_export(cls, path: str | Path, backend: str = "onnx", max_age: int = 30) -> OnlineEstimator:
-        """From ``pedstate.export`` output: model.onnx with model.json (and model.npz for numpy); no torch."""
+        """From ``pedstate.export`` output: model.onnx with model.json (and model.npz for numpy/fast); no torch."""
+        from pedstate.online.fast_net import FastNet
         from pedstate.online.numpy_net import NumpyNet
         from pedstate.online.onnx_net import OnnxNet
 
@@ -92,10 +107,11 @@ class OnlineEstimator:
         meta = json.loads(meta_path.read_text())
         if backend == "onnx":
             net = OnnxNet(path)
-        elif backend == "numpy":
-            net = NumpyNet.load(path.parent / meta["numpy_weights"])
+        elif backend in ("numpy", "fast", "auto"):
+            load = FastNet.load if (default_backend() if backend == "auto" else backend) == "fast" else NumpyNet.load
+            net = load(path.parent / meta["numpy_weights"])
         else:
-            raise ValueError(f"an export runs on backend 'onnx' or 'numpy', got {backend!r}")
+            raise ValueError(f"an export runs on backend 'onnx', 'fast', 'numpy' or 'auto', got {backend!r}")
         return cls(net, FeatureConfig(**meta["features"]), meta["groups"], max_age)
 
     def _grow(self, n: int) -> None:
@@ -105,6 +121,7 @@ class OnlineEstimator:
         self.stream.resize(n)
         self.state = np.concatenate([self.state, np.zeros((n - old, self.state.shape[1]), np.float32)])
         self.last_seen = np.concatenate([self.last_seen, np.zeros(n - old, np.int64)])
+        self._mark = np.zeros(n, np.int64)  # scratch for the repeated-id check
         self._free = np.concatenate([np.arange(n - 1, old - 1, -1), self._free])
         self.capacity = n
 
@@ -112,7 +129,7 @@ class OnlineEstimator:
         """Forget every track (e.g. between clips); capacity and buffers are kept."""
         self._ids, self._slots = self._ids[:0], self._slots[:0]
         self._free = np.arange(self.capacity - 1, -1, -1)
-        self.frame = None
+        self.frame, self._next_expiry = None, 0
 
     @property
     def tracks(self) -> np.ndarray:
@@ -128,16 +145,23 @@ class OnlineEstimator:
         ids = np.asarray(ids)
         n = len(ids)
         keypoints, boxes = self._check(frame, ids, keypoints, boxes)
+        self._expire(frame)  # first: a stale id that comes back is a new track
+        slots, found = self._find(ids)
+        if n > 1 and self._repeated(ids, slots, found):
+            raise ValueError(f"frame {frame}: a track id appears twice")
         self.frame = frame
-        self._expire(frame)
-        slots, new = self._lookup(ids)
+        new = ~found
+        self._allocate(ids, slots, new)
         if n == 0:
             return np.zeros(0, np.float32)
         x = self.stream.step(keypoints, boxes, new, slots, ego)
-        state = self.state[slots]
-        state[new] = 0.0
-        p, state = self.net.step(x, state)
-        self.state[slots] = state
+        if self._in_place:
+            p = self.net.step_slots(x, self.state, slots, new)
+        else:
+            state = self.state[slots]
+            state[new] = 0.0
+            p, state = self.net.step(x, state)
+            self.state[slots] = state
         self.last_seen[slots] = frame
         return p
 
@@ -159,8 +183,6 @@ class OnlineEstimator:
         n = len(ids)
         if self.frame is not None and frame <= self.frame:
             raise ValueError(f"frame {frame} after frame {self.frame}: frames must increase")
-        if n > 1 and len(np.unique(ids)) != n:
-            raise ValueError(f"frame {frame}: a track id appears twice")
         if self.needs_pose:
             if keypoints is None:
                 raise ValueError(f"frame {frame}: groups {self.groups} need keypoints")
@@ -176,28 +198,42 @@ class OnlineEstimator:
         return keypoints, boxes
 
     def _expire(self, frame: int) -> None:
+        if frame < self._next_expiry:  # no held track can be stale yet
+            return
         stale = frame - self.last_seen[self._slots] > self.max_age
         if stale.any():
             self._free = np.concatenate([self._free, self._slots[stale]])
             self._ids, self._slots = self._ids[~stale], self._slots[~stale]
+        # A lower bound: tracks seen from now on only raise the oldest last_seen.
+        self._next_expiry = (self.last_seen[self._slots].min() if len(self._slots) else frame) + self.max_age + 1
 
-    def _lookup(self, ids: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
-        """Slots of the ids, allocating slots for new ones; (slots (N,), new (N,) bool)."""
-        if len(self._ids):
-            pos = np.minimum(np.searchsorted(self._ids, ids), len(self._ids) - 1)
-            found = self._ids[pos] == ids
-            slots = np.where(found, self._slots[pos], -1)
-        else:
-            self._ids = self._ids.astype(ids.dtype)  # ints or strings, as the caller's ids are
-            found, slots = np.zeros(len(ids), bool), np.full(len(ids), -1)
-        new = ~found
+    def _find(self, ids: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
+        """Slots of the known ids (-1 for the others) and which are known."""
+        if not len(self._ids):
+            return np.full(len(ids), -1), np.zeros(len(ids), bool)
+        pos = np.minimum(np.searchsorted(self._ids, ids), len(self._ids) - 1)
+        found = self._ids[pos] == ids
+        return np.where(found, self._slots[pos], -1), found
+
+    def _repeated(self, ids: np.ndarray, slots: np.ndarray, found: np.ndarray) -> bool:
+        """Whether an id appears twice, without sorting them all: known ids repeat iff their slots do."""
+        known = slots[found]
+        order = np.arange(len(known))
+        self._mark[known] = order  # a repeated slot keeps only its last position
+        new_ids = ids[~found]
+        return bool((self._mark[known] != order).any()) or len(np.unique(new_ids)) != len(new_ids)
+
+    def _allocate(self, ids: np.ndarray, slots: np.ndarray, new: np.ndarray) -> None:
+        """Slots for the new ids, written into ``slots``."""
         k = int(new.sum())
-        if k:
-            if k > len(self._free):
-                self._grow(max(2 * self.capacity, self.capacity + k))
-            slots[new] = self._free[-k:][::-1]
-            self._free = self._free[:-k]
-            ids_all = np.concatenate([self._ids, ids[new]])
-            order = np.argsort(ids_all, kind="stable")
-            self._ids, self._slots = ids_all[order], np.concatenate([self._slots, slots[new]])[order]
-        return slots, new
+        if not k:
+            return
+        if not len(self._ids):
+            self._ids = self._ids[:0].astype(ids.dtype)  # ints or strings, as the caller's ids are
+        if k > len(self._free):
+            self._grow(max(2 * self.capacity, self.capacity + k))
+        slots[new] = self._free[-k:][::-1]
+        self._free = self._free[:-k]
+        ids_all = np.concatenate([self._ids, ids[new]])
+        order = np.argsort(ids_all, kind="stable")
+        self._ids, self._slots = ids_all[order], np.concatenate([self._slots, slots[new]])[order]

@@ -7,6 +7,9 @@ validity, kept per slot here; the difference is what ``pose.time_diff`` computes
 (x_t - x_{t-1}, angles wrapped by ``pose.wrap``, 0 unless both ends are valid), written out for
 one step because time_diff's general machinery costs more than the arithmetic here. The
 parity tests hold the two to each other. Box features come from ``BoxStream``.
+
+``jit=True`` (the fast backend, numba) computes the pose groups in one compiled pass over the N
+rows (``pose_kernel.step``) instead of ~100 NumPy calls, into a reused buffer.
 """
 
 from __future__ import annotations
@@ -17,6 +20,7 @@ from pedstate.features import FeatureConfig
 from pedstate.features import pose
 from pedstate.features.box import BoxStream
 from pedstate.features.groups import POSE_GROUPS, group_dims
+from pedstate.online import kernels, pose_kernel
 
 
 class FeatureStream:
@@ -32,8 +36,10 @@ class FeatureStream:
         True
     """
 
-    def __init__(self, cfg: FeatureConfig, capacity: int, groups: list[str] | None = None):
-        self.cfg = cfg
+    def __init__(self, cfg: FeatureConfig, capacity: int, groups: list[str] | None = None, jit: bool = False):
+        if jit and not kernels.AVAILABLE:
+            raise ImportError("FeatureStream(jit=True) needs numba: pip install numba")
+        self.cfg, self.jit = cfg, jit
         self.groups = list(groups or cfg.groups)
         dims = group_dims(cfg)
         self.dims = {g: dims[g] for g in self.groups}
@@ -43,7 +49,18 @@ class FeatureStream:
         self.capacity = 0
         self.prev = {k: np.zeros((0, d), np.float32) for k, d in (("dist", 12), ("ang", 16))}
         self.prev_ok = {k: np.zeros((0, d), bool) for k, d in (("dist", 12), ("ang", 16))}
+        if jit:
+            self.prev_jit = np.zeros((0, pose_kernel.NPREV))  # the kernel's layout of the history, NaN = none
+            ends = np.cumsum(list(self.dims.values()))
+            starts = {g: int(e - d) for (g, d), e in zip(self.dims.items(), ends)}
+            self.cols = np.array([starts.get("position", -1), starts.get("distance", -1), self.dyn_dist,
+                                  starts.get("angle", -1), starts.get("angle_dynamic", -1), starts.get("box", -1),
+                                  ends[-1]], np.int64)
+            self.out_t = np.zeros((int(ends[-1]), 0), np.float32)  # the kernel's output, transposed
         self.resize(capacity)
+        if jit:  # numba compiles on the first call: now, not on the first frame
+            self._kernel(np.zeros((0, 17, 3), np.float32), np.zeros((0, 0), np.float32), np.zeros(0, np.int64),
+                         np.zeros(0, bool))
 
     def resize(self, n: int) -> None:
         """Grow to n slots; a slot's history is ignored until its track's first step (``new``)."""
@@ -52,6 +69,9 @@ class FeatureStream:
         grow = lambda a: np.concatenate([a, np.zeros((n - len(a), a.shape[1]), a.dtype)])  # noqa: E731
         self.prev = {k: grow(a) for k, a in self.prev.items()}
         self.prev_ok = {k: grow(a) for k, a in self.prev_ok.items()}
+        if self.jit:
+            self.prev_jit = np.concatenate([self.prev_jit, np.full((n - len(self.prev_jit), pose_kernel.NPREV), np.nan)])
+            self.out_t = np.zeros((len(self.out_t), n), np.float32)
         if self.box is not None:
             self.box.resize(n)
         self.capacity = n
@@ -59,7 +79,10 @@ class FeatureStream:
     def step(self, keypoints: np.ndarray | None, boxes: np.ndarray | None, new: np.ndarray, slots: np.ndarray,
              ego: np.ndarray | None = None) -> np.ndarray:
         """keypoints (N, 17, 3) (conf 0 = missing joint), boxes (N, 4) xyxy, new (N,) bool, slots (N,),
-        ego (N,) ego-vehicle codes or None -> (N, D), the groups in ``self.groups`` order."""
+        ego (N,) ego-vehicle codes or None -> (N, D), the groups in ``self.groups`` order (with ``jit``,
+        a view of a buffer that the next step overwrites)."""
+        if self.jit:
+            return self._step_jit(keypoints, boxes, new, slots, ego)
         rows = {}  # joint-major (d, N) like extract's, transposed once at the end
         if self.pose:
             x, y, conf = pose.planar(keypoints)
@@ -80,6 +103,17 @@ class FeatureStream:
             rows["box"] = self.box.step(boxes, new, slots, ego).T
         out = np.concatenate([rows[g] for g in self.groups]).T
         return np.ascontiguousarray(out, np.float32)
+
+    def _step_jit(self, keypoints, boxes, new, slots, ego) -> np.ndarray:
+        kp = np.zeros((0, 17, 3), np.float32) if keypoints is None else np.ascontiguousarray(keypoints, np.float32)
+        box = self.box.step(boxes, new, slots, ego) if self.box is not None else np.zeros((0, 0), np.float32)
+        self._kernel(kp, box, np.asarray(slots, np.int64), np.asarray(new, bool))
+        return self.out_t[:, :len(new)].T  # (N, D), Fortran order: BLAS reads it without a copy
+
+    def _kernel(self, kp, box, slots, new) -> None:
+        # N <= capacity and slots < capacity (the estimator's slots): the kernel does not check bounds.
+        pose_kernel.step(kp, box, slots, new, np.float32(self.cfg.conf_threshold), self.prev_jit, self.cols,
+                         self.out_t)
 
     def _diff(self, key, x, ok, new, slots, angular=False) -> np.ndarray:
         """``pose.time_diff``'s last step on (previous, current), (d, N); a new track has no previous frame."""

@@ -1,5 +1,5 @@
 # @package _global_
-# Per-group embedding width (the paper: 16) x 3 seeds (12 jobs).
+# Per-group embedding width (the paper: 16) x 3 seeds (12 jobs), with the default recipe.
 #   python -m pedstate.train -m sweep=embedding [preset=quick]
 hydra:
   sweeper:
@@ -8,5 +8,3 @@ hydra:
       seed: 0,1,2
   sweep:
     dir: outputs/${task_name}/multiruns/${now:%Y-%m-%d_%H-%M-%S}_embedding_${pid:}
-trainer:
-  max_epochs: 80

@@ -1,5 +1,5 @@
 # @package _global_
-# GRU vs LSTM at three hidden sizes x 3 seeds (18 jobs).
+# GRU vs LSTM at three hidden sizes x 3 seeds (18 jobs), with the default recipe (conf/).
 #   python -m pedstate.train -m sweep=rnn [preset=quick]
 hydra:
   sweeper:
@@ -9,5 +9,3 @@ hydra:
       seed: 0,1,2
   sweep:
     dir: outputs/${task_name}/multiruns/${now:%Y-%m-%d_%H-%M-%S}_rnn_${pid:}
-trainer:
-  max_epochs: 80

@@ -11,5 +11,3 @@ hydra:
       seed: 0,1
   sweep:
     dir: outputs/${task_name}/multiruns/${now:%Y-%m-%d_%H-%M-%S}_schedule_${pid:}
-trainer:
-  max_epochs: 80

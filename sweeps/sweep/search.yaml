@@ -24,5 +24,3 @@ hydra:
       model.dropout: interval(0.0, 0.6)
   sweep:
     dir: outputs/${task_name}/multiruns/${now:%Y-%m-%d_%H-%M-%S}_search_${pid:}
-trainer:
-  max_epochs: 80
