@@ -8,8 +8,9 @@ import sys
 from pathlib import Path
 
 ROOT = Path(__file__).resolve().parents[1]
-# Tiny runs: few videos, short epochs, no progress bar noise in the logs.
-TINY = ["data.num_videos=10", "trainer.max_epochs=2", "trainer.enable_progress_bar=false"]
+# Tiny runs: few videos, short epochs, no progress bar noise, no end-of-run figures (a few
+# seconds each; the tests that check figures turn them back on with plots=true).
+TINY = ["data.num_videos=10", "trainer.max_epochs=2", "trainer.enable_progress_bar=false", "plots=false"]
 
 
 def cli_env(cache: Path) -> dict:

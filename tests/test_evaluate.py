@@ -198,7 +198,8 @@ def test_no_data_and_no_training_config_says_what_to_pass(tmp_path):
 @pytest.fixture(scope="module")
 def trained(tmp_path_factory) -> Path:
     base = tmp_path_factory.mktemp("evaluate")
-    run_cli("pedstate.train", *TINY, "trainer.max_epochs=1", f"hydra.run.dir={base}/run", cache=base / "cache")
+    run_cli("pedstate.train", *TINY, "trainer.max_epochs=1", "plots=true", f"hydra.run.dir={base}/run",
+            cache=base / "cache")
     return base
 
 

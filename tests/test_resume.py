@@ -24,15 +24,18 @@ def metrics(run: Path) -> dict:
     return json.loads((run / "metrics.json").read_text())
 
 
-def test_resumed_run_equals_uninterrupted_run(cache, tmp_path):
-    straight, split = tmp_path / "straight", tmp_path / "split"
-    run_cli("pedstate.train", *TINY, "trainer.max_epochs=3", f"hydra.run.dir={straight}", cache=cache)
-    run_cli("pedstate.train", *TINY, "trainer.max_epochs=1", f"hydra.run.dir={split}", cache=cache)
+def test_same_seed_same_metrics_and_resume_continues_exactly(cache, tmp_path):
+    """Two uninterrupted runs of one config and seed agree, and so does a run stopped after one
+    epoch and resumed: epoch, optimizer, scheduler and RNG state all carry over."""
+    a, b, split = tmp_path / "a", tmp_path / "b", tmp_path / "split"
+    for run in (a, b):
+        run_cli("pedstate.train", *TINY, "trainer.max_epochs=3", "seed=3", f"hydra.run.dir={run}", cache=cache)
+    run_cli("pedstate.train", *TINY, "trainer.max_epochs=1", "seed=3", f"hydra.run.dir={split}", cache=cache)
     config_before = (split / "config.yaml").read_text()
     run_cli("pedstate.train", f"resume={split}", "trainer.max_epochs=3", cache=cache)
-    a, b = metrics(straight), metrics(split)
-    assert b["epochs"] == 3
-    assert a["test"] == pytest.approx(b["test"], abs=1e-6)
+    assert metrics(a)["test"] == metrics(b)["test"]
+    assert metrics(split)["epochs"] == 3
+    assert metrics(split)["test"] == pytest.approx(metrics(a)["test"], abs=1e-6)
     assert (split / "config.yaml").read_text() == config_before  # the run's own record stays
 
 
@@ -58,13 +61,6 @@ def test_killed_run_resumes(cache, tmp_path, sig):
     run_cli("pedstate.train", f"resume={run}", f"trainer.max_epochs={stopped_at + 2}", cache=cache)
     m = metrics(run)
     assert m["epochs"] == stopped_at + 2 and m["test"]["frames"] > 0
-
-
-def test_same_seed_same_metrics(cache, tmp_path):
-    a, b = tmp_path / "a", tmp_path / "b"
-    for run in (a, b):
-        run_cli("pedstate.train", *TINY, "seed=3", f"hydra.run.dir={run}", cache=cache)
-    assert metrics(a)["test"] == metrics(b)["test"]
 
 
 def test_resume_of_a_non_run_says_so(cache, tmp_path):
