@@ -131,10 +131,82 @@ def test_bad_calls_are_named():
     with pytest.raises(ValueError, match="frames must increase"):
         est.update_arrays(3, [1, 2], kp, bx)
     with pytest.raises(ValueError, match="appears twice"):
-        est.update_arrays(4, [1, 1], kp, bx)
+        est.update_arrays(4, [1, 1], kp, bx)  # a known id twice
+    with pytest.raises(ValueError, match="appears twice"):
+        est.update_arrays(4, [9, 9], kp, bx)  # a new id twice
+    assert list(est.tracks) == [1, 2]  # a refused call changes nothing
     with pytest.raises(ValueError, match="box group needs boxes"):
         est.update_arrays(5, [1, 2], kp)
     with pytest.raises(ValueError, match=r"\(N, 17, 3\)"):
         est.update_arrays(6, [1], kp, bx[:1])
     with pytest.raises(KeyError, match="no box"):
         est.update(7, {1: kp[0], 2: kp[1]}, {1: bx[0]})
+
+
+@needs_numba
+@pytest.mark.parametrize("features", ["all", "no_dynamic", "pose_box"])
+def test_jit_features_equal_extract(features):
+    """The compiled feature pass against ``features.extract`` (pose.py) on each track's observed frames."""
+    from pedstate.online.features import FeatureStream
+
+    cfg = CONFIGS[features]
+    tracks = scene()
+    tr = tracks[2][0]
+    tr.keypoints[7, 11, :2] = tr.keypoints[7, 12, :2]  # hips on top of each other (side view)
+    tr.keypoints[8, 13, :2] = tr.keypoints[8, 11, :2]  # a thigh of length 0: atan2(0, 0)
+    fs = FeatureStream(cfg, capacity=2, jit=True)
+    slot = {tid: i for i, tid in enumerate(tracks)}
+    fs.resize(len(tracks))
+    got = {tid: [] for tid in tracks}
+    for f in range(FRAMES):
+        ids = [tid for tid, (_, frames) in tracks.items() if f in frames]
+        if not ids:
+            continue
+        kp = np.stack([tracks[t][0].keypoints[f] for t in ids])
+        bx = np.stack([tracks[t][0].boxes[f] for t in ids])
+        first = np.array([f == tracks[t][1][0] for t in ids])
+        rows = fs.step(kp, bx, first, np.array([slot[t] for t in ids]))
+        for t, row in zip(ids, rows):
+            got[t].append(row.copy())
+    for tid, (tr, frames) in tracks.items():
+        ref = np.concatenate(list(extract(observed(tr, frames), cfg).values()), axis=1)
+        np.testing.assert_allclose(np.array(got[tid]), ref, rtol=1e-6, atol=1e-6, err_msg=f"track {tid}")
+
+
+def test_kernel_math_matches_numpy():
+    """The written-out transcendentals (plain Python where numba is absent) against NumPy."""
+    from pedstate.features.pose import wrap
+
+    rng = np.random.default_rng(0)
+    y, x = rng.normal(size=500) * 10.0 ** rng.integers(-3, 4, 500), rng.normal(size=500)
+    zeros = [(a, b) for a in (0.0, -0.0, 1.0) for b in (0.0, -0.0, -1.0)]
+    for yy, xx in [*zip(y, x), *zeros]:
+        got, want = kernels.atan2(yy, xx), np.arctan2(yy, xx)
+        assert abs(got - want) <= 1e-15 and np.signbit(got) == np.signbit(want), (yy, xx)
+    a = np.linspace(-10, 10, 801).astype(np.float32)
+    assert max(abs(float(kernels.tanh32(v)) - np.tanh(float(v))) for v in a) < 4e-7
+    d = rng.uniform(-2.99 * np.pi, 2.99 * np.pi, 500)
+    np.testing.assert_allclose([kernels.wrap(v) for v in d], wrap(d), atol=1e-15)
+
+
+def test_without_numba_everything_imports_and_numpy_is_the_default():
+    code = """
+import sys
+sys.modules["numba"] = None  # import numba now fails
+import pedstate.online.pose_kernel, pedstate.online.fast_net as fast
+from pedstate.online import kernels
+from pedstate.online.estimator import default_backend
+assert not kernels.AVAILABLE and default_backend() == "numpy"
+try:
+    fast.FastNet({}, "gru")
+except ImportError as err:
+    assert "numba" in str(err)
+else:
+    raise AssertionError("FastNet started without numba")
+"""
+    import subprocess
+    import sys
+    from pathlib import Path
+
+    root = Path(__file__).resolve().parents[1]
+    subprocess.run([sys.executable, "-c", code], cwd=root, check=True, timeout=120)

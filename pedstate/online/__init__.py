@@ -1,9 +1,10 @@
 """Stage 6: online estimation, one frame at a time for many pedestrians (no torch needed at run time).
 
-``OnlineEstimator.from_checkpoint(path, backend="numpy"|"onnx"|"torch")`` or
-``OnlineEstimator.from_export("model.onnx")`` (written by ``python -m pedstate.export``).
+``OnlineEstimator.from_checkpoint(path, backend="auto"|"fast"|"numpy"|"onnx"|"torch")`` or
+``OnlineEstimator.from_export("model.onnx", backend=...)`` (written by ``python -m pedstate.export``);
+``auto`` is ``fast`` (compiled kernels, needs numba) where numba imports, else ``numpy``.
 """
 
-from pedstate.online.estimator import BACKENDS, OnlineEstimator
+from pedstate.online.estimator import BACKENDS, OnlineEstimator, default_backend
 
-__all__ = ["OnlineEstimator", "BACKENDS"]
+__all__ = ["OnlineEstimator", "BACKENDS", "default_backend"]

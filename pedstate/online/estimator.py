@@ -1,7 +1,7 @@
 """The streaming estimator: per-track state for many pedestrians, one frame per call.
 
 A track is a slot in preallocated arrays (recurrent state, feature history), so a frame of N
-pedestrians is one gather, one feature pass and one network step, whatever N is.
+pedestrians is one slot lookup, one feature pass and one network step, whatever N is.
 
 Missing frames: a track absent from a call has no step that frame; its state and feature
 history wait unchanged, and its next step differences against its last observed frame. That is
@@ -34,7 +34,9 @@ def default_backend() -> str:
 
 class OnlineEstimator:
     """Args:
-        net: a backend with ``step(x (N, D), state (N, S)) -> (p (N,), state)`` and ``state_size``.
+        net: a backend with ``step(x (N, D), state (N, S)) -> (p (N,), state)`` and ``state_size``;
+            one with ``step_slots`` (``FastNet``) updates the slot rows in place instead, and one
+            with ``jit = True`` gets the compiled feature pass.
         features: the feature configuration the network was trained with.
         groups: the network's group order (its input columns); defaults to ``features.groups``.
         max_age: frames a track may go unseen before it is dropped.

@@ -22,15 +22,8 @@ INSTALL = "the fast backend needs numba: pip install 'pedstate[deploy]' (or numb
 
 
 class FastNet:
-    """Example:
-        >>> rng = np.random.default_rng(0)
-        >>> w = {"emb_w": rng.normal(size=(5, 16)), "emb_b": np.zeros(16), "rnn_w0": rng.normal(size=(80, 256)),
-        ...      "rnn_b0": np.zeros(256), "head_w": rng.normal(size=64), "head_b": np.zeros(())}
-        >>> from pedstate.online.numpy_net import NumpyNet
-        >>> x, s = np.ones((2, 5), np.float32), np.zeros((2, 64), np.float32)
-        >>> p, s2 = FastNet(w, "gru").step(x, s)   # doctest: +SKIP (needs numba)
-        >>> bool(np.allclose(p, NumpyNet(w, "gru").step(x, s)[0], atol=1e-6))   # doctest: +SKIP
-        True
+    """``NumpyNet``'s interface and weights (``step.fold_weights``), plus ``step_slots``, which updates
+    the estimator's slot rows in place. Needs numba; equal to the torch step to ~1e-6 (tests).
     """
 
     name = "fast"
@@ -58,10 +51,8 @@ class FastNet:
         self.head_w, self.head_b = w["head_w"][:, None].copy(), np.float32(w["head_b"].item())  # (H, 1)
         self.capacity = 0
         self._grow(capacity)
-        t = time.perf_counter()
-        x = np.zeros((1, len(self.emb_w)), np.float32)
-        for order in "CF":  # numba compiles on first call, per memory layout (the jit features are F-ordered)
-            self.step(np.asarray(x, order=order), np.zeros((1, self.state_size), np.float32))
+        t = time.perf_counter()  # numba compiles on the first call: now, not on the first frame
+        self.step(np.zeros((1, len(self.emb_w)), np.float32), np.zeros((1, self.state_size), np.float32))
         self.compile_s = time.perf_counter() - t  # later nets of this process reuse the compiled code
 
     @classmethod
@@ -86,8 +77,8 @@ class FastNet:
         if n > self.capacity:
             self._grow(max(n, 2 * self.capacity))
         inp, gi, gh = self.e[:n], self.gi[:n], self.gh[:n]
-        mm = kernels.matmul if n <= SMALL else np.matmul
-        mm(x, self.emb_w, inp)
+        mm = kernels.matmul if n <= SMALL else np.matmul  # BLAS reads x in any layout; numba wants one
+        mm(np.ascontiguousarray(x) if n <= SMALL else x, self.emb_w, inp)
         kernels.bias_tanh(inp, self.emb_b)
         kernels.start(state, slots, new)
         for l in range(L):

@@ -4,8 +4,8 @@ Without numba the module still imports and ``AVAILABLE`` is False; ``FastNet`` a
 ``FeatureStream(jit=True)`` then refuse to start. ``error_model="numpy"`` drops Python's
 zero-division checks so loops vectorise; fastmath is limited to ``contract`` (a*b+c as one FMA,
 one rounding instead of two): nothing is reassociated, NaN/inf keep their meaning. Compiled on
-first call and not cached on disk (numba's cache would write next to the package): ``FastNet``
-and ``FeatureStream(jit=True)`` compile theirs at construction, once per process.
+first call: ``FastNet`` and ``FeatureStream(jit=True)`` compile theirs at construction, once per
+process (seconds); with ``NUMBA_CACHE_DIR`` set, the machine code is cached there and reloaded.
 
 Transcendentals are written out because numba calls libm per element, which does not vectorise:
 ``tanh32`` is a [13/6] rational minimax approximation (float32, |error| < 4e-7, the one Eigen
@@ -16,6 +16,7 @@ them, through the whole estimator, to ``features.pose`` and the torch model.
 from __future__ import annotations
 
 import math
+import os
 
 import numpy as np
 
@@ -26,8 +27,9 @@ except ImportError:  # the NumPy path needs none of this
 
 AVAILABLE = numba is not None
 
-
-OPTIONS = {"error_model": "numpy", "fastmath": {"contract"}, "cache": False}
+# Cached on disk only where the user points numba (NUMBA_CACHE_DIR): its default is __pycache__
+# next to this file, inside the installed package.
+OPTIONS = {"error_model": "numpy", "fastmath": {"contract"}, "cache": bool(os.environ.get("NUMBA_CACHE_DIR"))}
 
 
 def jit(fn):

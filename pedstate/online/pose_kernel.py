@@ -38,7 +38,7 @@ def step(kp, box, slots, new, thr, prev, cols, F):
     c_pos, c_dist, dyn, c_ang, c_dyn, c_box = cols[0], cols[1], cols[2] > 0, cols[3], cols[4], cols[5]
     pose = c_pos >= 0 or c_dist >= 0 or c_ang >= 0 or c_dyn >= 0
     X, Y, V = np.empty((17, CHUNK)), np.empty((17, CHUNK)), np.empty((17, CHUNK))  # V: 1.0 valid, 0.0 not
-    H, IH, NOTNEW = np.empty(CHUNK), np.empty(CHUNK), np.empty(CHUNK)
+    H, IH = np.empty(CHUNK), np.empty(CHUNK)
     DX, DY, SN, CS = np.empty((16, CHUNK)), np.empty((16, CHUNK)), np.empty((16, CHUNK)), np.empty((16, CHUNK))
     OK, ANG, OKD, P = np.empty((16, CHUNK)), np.empty((16, CHUNK)), np.empty((4, CHUNK)), np.empty((NPREV, CHUNK))
     for c0 in range(0, len(slots), CHUNK):
@@ -72,9 +72,11 @@ def step(kp, box, slots, new, thr, prev, cols, F):
                     ANG[8 + k, t] = wrap(ANG[k, t] - ANG[k + 4, t]) * OK[8 + k, t]
         if dyn or c_dyn >= 0:
             for t in range(m):  # each slot's previous frame; a new track has none
-                s, fresh = slots[c0 + t], new[c0 + t]
+                s = slots[c0 + t]
                 for k in range(NPREV):
-                    P[k, t] = np.nan if fresh else prev[s, k]
+                    P[k, t] = prev[s, k]
+                if new[c0 + t]:
+                    P[:, t] = np.nan
         if dyn:
             for k in range(12):
                 for t in range(m):
