@@ -3,11 +3,11 @@
 # --write_json directory (one clip), or a directory of OpenPose directories. Paths are
 # relative to the current directory.
 task_name: predict
-ckpt_path: ???   # a training checkpoint, or an exported model.onnx (then backend onnx|numpy)
+ckpt_path: ???   # a training checkpoint, or an exported model.onnx (then backend onnx, numpy or fast)
 input: ???
 output: preds.csv
 format: auto     # auto | alphapose | coco | openpose
-backend: numpy   # numpy | onnx | torch: all give the same numbers
+backend: auto    # auto (fast if numba is installed, else numpy) | fast | numpy | onnx | torch: all give the same numbers
 # Where the input has no track ids, detections are linked by box overlap.
 min_iou: 0.3
 max_gap: 0       # frames a linked track may miss and still continue

@@ -1,11 +1,11 @@
-"""The fast backend: ``NumpyNet``'s folded weights run by compiled kernels (``kernels``, needs numba).
+"""The fast backend: ``NumpyNet``'s folded weights run by BLAS and compiled kernels (``kernels``, numba).
 
-Per step: the group embeddings as one BLAS matmul (block-diagonal, BatchNorm folded in) and a
-compiled bias+tanh pass, then per RNN layer two BLAS matmuls, input and hidden gates (the GRU's
-fused [x, h] matrix has two zero blocks, a third more work), and one compiled loop for
-sigmoid/tanh/blend that writes the new state straight into the caller's slot rows. Buffers are
-preallocated, so a step allocates only its output. (A compiled loop over the embedding's
-diagonal blocks alone, a quarter of the work, measured slower than BLAS on the dense matrix.)
+Per step: the group embeddings as one BLAS product per diagonal block of the embedding matrix
+(BatchNorm folded in; the dense product is 4x the work) and a compiled bias+tanh pass, then per
+RNN layer two BLAS matmuls, input and hidden gates (the GRU's fused [x, h] matrix has two zero
+blocks, a third more work), and one compiled loop for sigmoid/tanh/blend that writes the new
+state straight into the caller's slot rows. Up to ``SMALL`` rows every matmul is a compiled loop:
+a BLAS call's overhead is most of the cost there. Buffers are preallocated.
 """
 
 from __future__ import annotations
@@ -38,6 +38,7 @@ class FastNet:
         self.hidden = H = len(w["head_w"])
         self.state_size = self.layers * H * (2 if self.lstm else 1)
         self.emb_w, self.emb_b = w["emb_w"], w["emb_b"]
+        self.blocks = blocks(self.emb_w)
         self.wi, self.wh, self.b = [], [], []
         for l in range(self.layers):
             W, b = w[f"rnn_w{l}"], w[f"rnn_b{l}"]
@@ -65,6 +66,7 @@ class FastNet:
         H, G = self.hidden, (4 if self.lstm else 3) * self.hidden
         self.capacity = n
         self.e = np.zeros((n, len(self.emb_b)), np.float32)
+        self.e_t = np.zeros((len(self.emb_b), n), np.float32)
         self.h = [np.zeros((n, H), np.float32) for _ in range(self.layers)]
         self.out = [np.zeros((n, H), np.float32) for _ in range(self.layers)]
         self.gi, self.gh = np.zeros((n, G), np.float32), np.zeros((n, G), np.float32)
@@ -76,10 +78,17 @@ class FastNet:
         n, H, L = len(x), self.hidden, self.layers
         if n > self.capacity:
             self._grow(max(n, 2 * self.capacity))
-        inp, gi, gh = self.e[:n], self.gi[:n], self.gh[:n]
-        mm = kernels.matmul if n <= SMALL else np.matmul  # BLAS reads x in any layout; numba wants one
-        mm(np.ascontiguousarray(x) if n <= SMALL else x, self.emb_w, inp)
-        kernels.bias_tanh(inp, self.emb_b)
+        gi, gh = self.gi[:n], self.gh[:n]
+        if n <= SMALL:
+            mm, inp = kernels.matmul, self.e[:n]
+            mm(np.ascontiguousarray(x), self.emb_w, inp)
+            kernels.bias_tanh(inp, self.emb_b)
+        else:  # BLAS reads x and writes e in any layout with one unit stride
+            mm, e_t = np.matmul, self.e_t[:, :n]
+            for (r0, r1), (c0, c1), w_t in self.blocks:  # e^T = W^T x^T, block by block
+                np.matmul(w_t, x.T[r0:r1], out=e_t[c0:c1])
+            kernels.bias_tanh_rows(e_t, self.emb_b)
+            inp = e_t.T
         kernels.start(state, slots, new)
         for l in range(L):
             h, out = self.h[l][:n], self.out[l][:n]
@@ -103,3 +112,20 @@ class FastNet:
         p = self.step_slots(x, state, np.arange(len(x)), np.zeros(len(x), bool))
         return p, state
 
+
+
+def blocks(w: np.ndarray, most: int = 8) -> list:
+    """The embedding matrix's diagonal blocks ((row0, row1), (col0, col1), block^T): columns whose
+    nonzero rows span the same range form a block; rows outside it are zero there, so the blocks'
+    products are exactly the dense one. One dense block if there would be more than ``most``."""
+    nz = w != 0
+    lo = np.where(nz.any(0), nz.argmax(0), 0)
+    hi = np.where(nz.any(0), len(w) - nz[::-1].argmax(0), 0)
+    cuts = [0, *np.flatnonzero((np.diff(lo) != 0) | (np.diff(hi) != 0)) + 1, w.shape[1]]
+    if len(cuts) - 1 > most:
+        cuts, lo, hi = [0, w.shape[1]], np.zeros_like(lo), np.full_like(hi, len(w))
+    out = []
+    for c0, c1 in zip(cuts[:-1], cuts[1:]):
+        r0, r1 = int(lo[c0:c1].min()), int(max(hi[c0:c1].max(), lo[c0:c1].min()))
+        out.append(((r0, r1), (c0, c1), np.ascontiguousarray(w[r0:r1, c0:c1].T)))
+    return out

@@ -113,6 +113,14 @@ def bias_tanh(a, b):
 
 
 @jit
+def bias_tanh_rows(a, b):
+    """a = tanh(a + b[:, None]) in place, a (E, N) float32: the embeddings feature-major."""
+    for j in range(a.shape[0]):
+        for i in range(a.shape[1]):
+            a[j, i] = tanh32(a[j, i] + b[j])
+
+
+@jit
 def start(state, slots, new):
     """New tracks start from a zero state."""
     for i in range(len(slots)):
