@@ -21,6 +21,7 @@ from pedstate.features import FeatureConfig
 from pedstate.features.groups import POSE_GROUPS
 from pedstate.online.features import FeatureStream
 from pedstate.tracks.errors import InputError
+from pedstate.tracks.track import MAX_COORD, guard_keypoints
 
 BACKENDS = ("fast", "numpy", "onnx", "torch")
 
@@ -191,12 +192,16 @@ class OnlineEstimator:
             keypoints = np.asarray(keypoints, np.float32)
             if keypoints.shape != (n, 17, 3):
                 raise ValueError(f"frame {frame}: keypoints must be (N, 17, 3) for N={n} ids, got {keypoints.shape}")
+            keypoints = guard_keypoints(keypoints)
         if self.needs_box:
             if boxes is None:
                 raise ValueError(f"frame {frame}: the box group needs boxes")
             boxes = np.asarray(boxes, np.float32)
             if boxes.shape != (n, 4):
                 raise ValueError(f"frame {frame}: boxes must be (N, 4) for N={n} ids, got {boxes.shape}")
+            if n and not np.abs(boxes).max() <= MAX_COORD:  # NaN fails the comparison too
+                bad = ids[~(np.abs(boxes) <= MAX_COORD).all(axis=1)]
+                raise ValueError(f"frame {frame}: non-finite or out-of-range boxes for tracks {bad.tolist()}")
         return keypoints, boxes
 
     def _expire(self, frame: int) -> None:

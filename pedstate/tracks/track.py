@@ -16,6 +16,29 @@ MAX_COORD = 1e6  # pixels; far beyond any camera, small enough that squares stay
 EGO = {"stopped": 0, "moving_slow": 1, "moving_fast": 2, "decelerating": 3, "accelerating": 4}
 
 
+def guard_keypoints(kp: np.ndarray) -> np.ndarray:
+    """(..., 17, 3) keypoints made safe for feature extraction: the input, or a repaired copy.
+
+    A joint with a non-finite coordinate or confidence becomes missing (all zero); coordinates
+    beyond any real image are clipped; confidences are clipped to [0, 1]. One cheap check first,
+    since clean input is the common case (the online estimator calls this every frame).
+
+    Example:
+        >>> kp = np.zeros((1, 17, 3), np.float32); kp[0, 3] = [np.nan, 5.0, 0.9]
+        >>> guard_keypoints(kp)[0, 3].tolist()
+        [0.0, 0.0, 0.0]
+    """
+    xy, conf = kp[..., :2], kp[..., 2]
+    if kp.size == 0 or (np.abs(xy).max() <= MAX_COORD and conf.min() >= 0.0 and conf.max() <= 1.0):
+        return kp  # NaN fails every comparison, so it never takes this exit
+    kp = kp.copy()
+    bad = ~np.isfinite(kp).all(axis=-1)
+    kp[bad] = 0.0
+    np.clip(kp[..., :2], -MAX_COORD, MAX_COORD, out=kp[..., :2])
+    np.clip(kp[..., 2], 0.0, 1.0, out=kp[..., 2])
+    return kp
+
+
 @dataclass
 class Track:
     """One pedestrian over consecutive frames.
@@ -46,8 +69,8 @@ class Track:
     def __post_init__(self):
         T = len(self.frames)
         self.frames = np.asarray(self.frames, dtype=np.int64)
-        self.keypoints = np.array(self.keypoints, dtype=np.float32).reshape(T, NUM_JOINTS, 3)  # a copy: guarded below
-        self.boxes = np.array(self.boxes, dtype=np.float32).reshape(T, 4)
+        self.keypoints = np.asarray(self.keypoints, dtype=np.float32).reshape(T, NUM_JOINTS, 3)
+        self.boxes = np.array(self.boxes, dtype=np.float32).reshape(T, 4)  # a copy: clipped below
         self.labels = np.asarray(self.labels, dtype=np.int8).reshape(T)
         self.pose_mask = np.asarray(self.pose_mask, dtype=bool).reshape(T)
         if self.occlusion is None:
@@ -57,14 +80,8 @@ class Track:
         self._guard()
 
     def _guard(self) -> None:
-        """No NaN ever reaches the features: a joint with a non-finite coordinate or
-        confidence is missing; coordinates beyond any real image are clipped; boxes must be finite."""
-        kp = self.keypoints
-        bad = ~np.isfinite(kp).all(axis=-1)
-        if bad.any():
-            kp[bad] = 0.0
-        np.clip(kp[..., :2], -MAX_COORD, MAX_COORD, out=kp[..., :2])
-        np.clip(kp[..., 2], 0.0, 1.0, out=kp[..., 2])
+        """No NaN ever reaches the features (see ``guard_keypoints``); boxes must be finite."""
+        self.keypoints = guard_keypoints(self.keypoints)
         if not np.isfinite(self.boxes).all():
             t = int(np.flatnonzero(~np.isfinite(self.boxes).all(axis=1))[0])
             raise ValueError(f"track {self.key}: non-finite box at frame {self.frames[t]}: {self.boxes[t].tolist()}")
