@@ -12,6 +12,7 @@ backend: auto    # auto (fast if numba is installed, else numpy) | fast | numpy 
 min_iou: 0.3
 max_gap: 0       # frames a linked track may miss and still continue
 max_age: 30      # the estimator drops a track unseen for more frames than this
+image_width: 1920  # the camera's image width in pixels (the box group reads position in the image)
 threshold: 0.5   # state = walking where p_walking >= threshold
 strict: false    # false: skip malformed detections, counted in the log; true: stop at the first
 

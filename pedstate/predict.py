@@ -90,7 +90,7 @@ def predict(cfg: DictConfig) -> int:
     from pedstate.tracks.pose_sources import READERS
 
     clips = find_clips(Path(cfg.input), cfg.format)  # before the model: a wrong path fails at once
-    est = OnlineEstimator.from_checkpoint(cfg.ckpt_path, cfg.backend, cfg.max_age)
+    est = OnlineEstimator.from_checkpoint(cfg.ckpt_path, cfg.backend, cfg.max_age, cfg.image_width)
     out = Path(cfg.output)
     out.parent.mkdir(parents=True, exist_ok=True)
     n_rows = 0

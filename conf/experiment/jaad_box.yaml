@@ -1,15 +1,20 @@
 # @package _global_
 # Tracking-only baseline on the paper's JAAD protocol: box features (with the ego-vehicle
 # state), no pose at all. python -m pedstate.train experiment=jaad_box data.root=/path/to/JAAD
-# Chosen on the validation hold-out only (best val balanced accuracy, seeds 0 / 1):
-#   lr 1e-3, 30 epochs, embed 48 (earlier: 0.809 with the 45 old features vs 0.764 at the paper's
-#   lr 2e-4 / 20 epochs / embed 16); the 66 box features: 0.841 with the same settings;
-#   + class-weighted loss instead of window sub-sampling, dropout 0.2: 0.860 / 0.849 (chosen);
-#   not better: + cosine lr 0.849 / 0.845, + lr 5e-4 0.840 / 0.869, embed 64 + dropout 0.2
-#   (sub-sampled) 0.835, training windows up to 128 frames 0.817, 64-256 frames (weighted) 0.836.
+# Chosen without the test set. lr 1e-3 / embed 48 on the hold-out (0.809 vs 0.764 at the paper's
+# lr 2e-4 / embed 16, 45 old features). The hold-out (33 tracks, 781 standing frames) proved too
+# noisy to rank runs, so the rest was chosen by 5-fold CV by video over the 212 train+val videos
+# (fold = video number % 5; mean over folds of the best-epoch val balanced accuracy):
+#   45 old features, sub-sampled windows, dropout 0.5, 30 epochs, step lr      0.817
+#   66 box features, same                                                     0.826
+#   + class-weighted loss instead of sub-sampling, dropout 0.2               0.826
+#   + cosine lr                                                               0.823
+#   + cosine lr, lr 5e-4                                                      0.819
+#   + cosine lr, 80 epochs (chosen)                                           0.832
 defaults:
   - jaad_paper
   - override /features: box
+  - override /scheduler: cosine
 
 optimizer:
   lr: 1e-3
@@ -19,4 +24,4 @@ model:
 loader:
   balance: weight
 trainer:
-  max_epochs: 30
+  max_epochs: 80

@@ -41,6 +41,7 @@ class OnlineEstimator:
         features: the feature configuration the network was trained with.
         groups: the network's group order (its input columns); defaults to ``features.groups``.
         max_age: frames a track may go unseen before it is dropped.
+        image_width: the camera image's width in pixels (the box group reads position in the image).
 
     Example:
         >>> import torch
@@ -55,12 +56,12 @@ class OnlineEstimator:
     """
 
     def __init__(self, net, features: FeatureConfig, groups: list[str] | None = None, max_age: int = 30,
-                 capacity: int = 64):
+                 capacity: int = 64, image_width: float = 1920.0):
         if max_age < 0:
             raise ValueError(f"max_age must be >= 0, got {max_age}")
         self.net, self.cfg, self.max_age = net, features, max_age
         self.groups = list(groups or features.groups)
-        self.stream = FeatureStream(features, 0, self.groups, jit=getattr(net, "jit", False))
+        self.stream = FeatureStream(features, 0, self.groups, jit=getattr(net, "jit", False), image_width=image_width)
         self._in_place = hasattr(net, "step_slots")  # updates the slot rows itself: no gather/scatter here
         self.needs_pose = any(g in POSE_GROUPS for g in self.groups)
         self.needs_box = "box" in self.groups
@@ -74,13 +75,14 @@ class OnlineEstimator:
         self._grow(capacity)
 
     @classmethod
-    def from_checkpoint(cls, path: str | Path, backend: str = "auto", max_age: int = 30) -> OnlineEstimator:
+    def from_checkpoint(cls, path: str | Path, backend: str = "auto", max_age: int = 30,
+                        image_width: float = 1920.0) -> OnlineEstimator:
         """From a training checkpoint (``.ckpt``), or an exported ``.onnx`` (see ``from_export``).
 
         ``backend``: one of ``BACKENDS``, or ``auto`` (``default_backend()``)."""
         backend = default_backend() if backend == "auto" else backend
         if Path(path).suffix == ".onnx":
-            return cls.from_export(path, backend, max_age)
+            return cls.from_export(path, backend, max_age, image_width)
         from pedstate.online import step
         from pedstate.online.fast_net import FastNet
         from pedstate.online.numpy_net import NumpyNet
@@ -93,10 +95,11 @@ class OnlineEstimator:
                 "fast": lambda: FastNet(step.fold_weights(net), net.config.rnn)}
         if backend not in make:
             raise ValueError(f"backend must be one of {BACKENDS}, got {backend!r}")
-        return cls(make[backend](), cfg, list(net.config.group_dims), max_age)
+        return cls(make[backend](), cfg, list(net.config.group_dims), max_age, image_width=image_width)
 
     @classmethod
-    def from_export(cls, path: str | Path, backend: str = "onnx", max_age: int = 30) -> OnlineEstimator:
+    def from_export(cls, path: str | Path, backend: str = "onnx", max_age: int = 30,
+                    image_width: float = 1920.0) -> OnlineEstimator:
         """From ``pedstate.export`` output: model.onnx with model.json (and model.npz for numpy/fast); no torch."""
         from pedstate.online.fast_net import FastNet
         from pedstate.online.numpy_net import NumpyNet
@@ -115,7 +118,7 @@ class OnlineEstimator:
             net = load(path.parent / meta["numpy_weights"])
         else:
             raise ValueError(f"an export runs on backend 'onnx', 'fast', 'numpy' or 'auto', got {backend!r}")
-        return cls(net, FeatureConfig(**meta["features"]), meta["groups"], max_age)
+        return cls(net, FeatureConfig(**meta["features"]), meta["groups"], max_age, image_width=image_width)
 
     def _grow(self, n: int) -> None:
         old = self.capacity

@@ -36,7 +36,8 @@ class FeatureStream:
         True
     """
 
-    def __init__(self, cfg: FeatureConfig, capacity: int, groups: list[str] | None = None, jit: bool = False):
+    def __init__(self, cfg: FeatureConfig, capacity: int, groups: list[str] | None = None, jit: bool = False,
+                 image_width: float = 1920.0):
         if jit and not kernels.AVAILABLE:
             raise ImportError("FeatureStream(jit=True) needs numba: pip install numba")
         self.cfg, self.jit = cfg, jit
@@ -45,7 +46,8 @@ class FeatureStream:
         self.dims = {g: dims[g] for g in self.groups}
         self.pose = any(g in POSE_GROUPS for g in self.groups)
         self.dyn_dist = cfg.dynamic and "distance" in self.groups
-        self.box = BoxStream(capacity) if "box" in self.groups else None
+        # The box group reads image position (distance to the frame's sides): the camera's width.
+        self.box = BoxStream(capacity, image_width=image_width) if "box" in self.groups else None
         self.capacity = 0
         self.prev = {k: np.zeros((0, d), np.float32) for k, d in (("dist", 12), ("ang", 16))}
         self.prev_ok = {k: np.zeros((0, d), bool) for k, d in (("dist", 12), ("ang", 16))}
