@@ -67,6 +67,25 @@ def test_cache_and_keys(tmp_path):
         generate(tmp_path, num_videos=2, bogus=1)
 
 
+@pytest.mark.parametrize("damage", ["truncate", "edit", "delete", "no_done_manifest"])
+def test_damaged_dataset_is_detected_and_rebuilt(tmp_path, damage):
+    d = generate(tmp_path, num_videos=2, seed=5, progress=False)
+    clean = _files(d)
+    victim = d / "poses" / "alphapose" / "video_0001.json"
+    if damage == "truncate":
+        victim.write_bytes(victim.read_bytes()[: victim.stat().st_size // 2])
+    elif damage == "edit":
+        data = bytearray(victim.read_bytes())
+        data[100] ^= 1
+        victim.write_bytes(bytes(data))
+    elif damage == "delete":
+        victim.unlink()
+    else:
+        (d / "DONE").write_text("2\n")  # a marker that vouches for nothing
+    assert generate(tmp_path, num_videos=2, seed=5, progress=False) == d
+    assert _files(d) == clean
+
+
 def test_annotation_xml(small):
     root = ET.parse(small / "annotations" / "video_0001.xml").getroot()
     assert root.findtext("version") == "1.1"

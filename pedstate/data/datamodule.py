@@ -37,7 +37,7 @@ class PoseDataModule(L.LightningDataModule):
                  feature_cache_dir: str = ".cache/pedstate/features"):
         super().__init__()
         if balance not in BALANCE:
-            raise ValueError(f"data.balance must be one of {BALANCE}, got {balance!r}")
+            raise ValueError(f"loader.balance must be one of {BALANCE}, got {balance!r}")
         self.source, self.features = source, features
         self.batch_size, self.eval_batch_size = batch_size, eval_batch_size
         self.max_len, self.min_len, self.flip, self.balance = max_len, min_len, flip, balance

@@ -45,6 +45,11 @@ class FeatureConfig:
                              f"choose from {list(GROUPS)}")
         if len(set(self.groups)) != len(self.groups):
             raise ValueError(f"features.groups lists a group twice: {self.groups}")
+        if not isinstance(self.dynamic, bool):
+            raise ValueError(f"features.dynamic must be true or false, got {self.dynamic!r}")
+        if isinstance(self.conf_threshold, bool) or not isinstance(self.conf_threshold, (int, float)) \
+                or not 0 <= self.conf_threshold <= 1:
+            raise ValueError(f"features.conf_threshold must be a number in [0, 1], got {self.conf_threshold!r}")
         if not self.dynamic and self.groups == ["angle_dynamic"]:
             raise ValueError("features: angle_dynamic is the only group but dynamic=false removes it")
         if not self.dynamic:

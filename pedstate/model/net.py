@@ -27,6 +27,17 @@ class NetConfig:
     dropout: float = 0.5
     num_classes: int = 2  # 0 standing, 1 walking
 
+    def __post_init__(self):
+        # Overrides arrive as whatever the command line said: name the key and the fix.
+        for key in ("embed_dim", "hidden_size", "num_layers"):
+            value = getattr(self, key)
+            if isinstance(value, bool) or not isinstance(value, int) or value < 1:
+                raise ValueError(f"model.{key} must be a positive integer, got {value!r}")
+        if isinstance(self.dropout, bool) or not isinstance(self.dropout, (int, float)) or not 0 <= self.dropout < 1:
+            raise ValueError(f"model.dropout must be a number in [0, 1), got {self.dropout!r}")
+        if self.rnn not in ("gru", "lstm"):
+            raise ValueError(f"model.rnn must be 'gru' or 'lstm', got {self.rnn!r}")
+
 
 class MotionStateNet(nn.Module):
     """Example:
@@ -40,8 +51,6 @@ class MotionStateNet(nn.Module):
     def __init__(self, group_dims: dict[str, int], **kwargs):
         super().__init__()
         self.config = cfg = NetConfig(dict(group_dims), **kwargs)
-        if cfg.rnn not in ("gru", "lstm"):
-            raise ValueError(f"model.rnn must be 'gru' or 'lstm', got {cfg.rnn!r}")
         self.embed = nn.ModuleDict({g: GroupEmbedding(d, cfg.embed_dim) for g, d in cfg.group_dims.items()})
         self.dropout = nn.Dropout(cfg.dropout)
         rnn = nn.GRU if cfg.rnn == "gru" else nn.LSTM

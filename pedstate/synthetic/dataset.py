@@ -13,16 +13,19 @@ from __future__ import annotations
 
 import hashlib
 import json
+import logging
 import os
 import shutil
 import sys
+import zlib
 from pathlib import Path
 
 import numpy as np
 
 from pedstate.synthetic import scene, writer
 
-GENERATOR_VERSION = "2"
+log = logging.getLogger(__name__)
+GENERATOR_VERSION = "2"  # bump whenever the output changes: it is part of the cache key
 DEFAULTS = {
     "fps": 30.0,
     "width": 1920,
@@ -63,6 +66,24 @@ def _progress(total: int, enabled: bool):
     return tqdm(total=total, desc="synthetic videos", unit="video", file=sys.stderr, leave=False)
 
 
+def manifest(directory: Path) -> dict[str, list[int]]:
+    """Size and CRC-32 of every file under ``directory`` (DONE excluded): what DONE vouches for."""
+    out = {}
+    for f in sorted(directory.rglob("*")):
+        if f.is_file() and f.name != "DONE":
+            data = f.read_bytes()
+            out[f.relative_to(directory).as_posix()] = [len(data), zlib.crc32(data)]
+    return out
+
+
+def intact(directory: Path) -> bool:
+    """DONE is there and every file matches its manifest (a truncated or edited file does not)."""
+    try:
+        return json.loads((directory / "DONE").read_text())["files"] == manifest(directory)
+    except (OSError, ValueError, KeyError, TypeError):
+        return False
+
+
 def generate(root: str | Path, *, num_videos: int = 60, seed: int = 0, progress: bool = True,
              **params) -> Path:
     """Generate (or reuse) the synthetic dataset under root/<key>/ and return that directory.
@@ -75,7 +96,9 @@ def generate(root: str | Path, *, num_videos: int = 60, seed: int = 0, progress:
     root = Path(root)
     final = root / dataset_key(p)
     if (final / "DONE").exists():
-        return final
+        if intact(final):
+            return final
+        log.warning("%s: files differ from the DONE manifest (damaged or edited); regenerating", final)
     root.mkdir(parents=True, exist_ok=True)
     tmp = root / f".tmp-{final.name}-{os.getpid()}"
     if tmp.exists():
@@ -96,9 +119,10 @@ def generate(root: str | Path, *, num_videos: int = 60, seed: int = 0, progress:
         print(file=sys.stderr)
     writer.write_splits(names, tmp, np.random.default_rng(np.random.SeedSequence([p["seed"], 10**6])))
     (tmp / "params.json").write_text(json.dumps(p, sort_keys=True, indent=1) + "\n")
-    (tmp / "DONE").write_text(GENERATOR_VERSION + "\n")  # last file; the rename publishes all
-    if final.exists() and not (final / "DONE").exists():
-        shutil.rmtree(final, ignore_errors=True)  # debris of an interrupted older layout
+    done = {"version": GENERATOR_VERSION, "files": manifest(tmp)}
+    (tmp / "DONE").write_text(json.dumps(done) + "\n")  # last file; the rename publishes all
+    if final.exists():
+        shutil.rmtree(final, ignore_errors=True)  # a damaged copy, or debris of an older layout
     try:
         os.replace(tmp, final)
     except OSError:  # another process published the same dataset first
