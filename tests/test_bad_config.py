@@ -23,7 +23,8 @@ def cache(tmp_path_factory) -> Path:
     ("data=jaad", "data.root"),  # a required value left out
 ])  # fmt: skip
 def test_bad_override_gets_one_clear_message(cache, tmp_path, override, says):
-    proc = run_cli("pedstate.train", *TINY, override, f"hydra.run.dir={tmp_path}/run", cache=cache, check=False)
+    tiny = [o for o in TINY if not o.startswith("data.")] if override.startswith("data=") else TINY
+    proc = run_cli("pedstate.train", *tiny, override, f"hydra.run.dir={tmp_path}/run", cache=cache, check=False)
     assert proc.returncode == 2, proc.stderr[-2000:]
     assert says in proc.stderr
     assert "Traceback" not in proc.stderr

@@ -142,14 +142,14 @@ def gru_cell(gi, gh, b, h, state, slots, col, out):
     """GRU update from gi = x W_i (r, z, n), gh = h W_h (r, z, n), b (4H: r, z, n_input, n_hidden)."""
     H = h.shape[1]
     for i in range(h.shape[0]):
-        s = slots[i]
-        for j in range(H):
+        for j in range(H):  # one store per loop: with two, LLVM's alias checks keep it scalar
             r = sigmoid32(gi[i, j] + gh[i, j] + b[j])
             z = sigmoid32(gi[i, H + j] + gh[i, H + j] + b[H + j])
             n = tanh32(gi[i, 2 * H + j] + b[2 * H + j] + r * (gh[i, 2 * H + j] + b[3 * H + j]))
-            v = n + z * (h[i, j] - n)
-            out[i, j] = v
-            state[s, col + j] = v
+            out[i, j] = n + z * (h[i, j] - n)
+        s = slots[i]
+        for j in range(H):
+            state[s, col + j] = out[i, j]
 
 
 @jit
