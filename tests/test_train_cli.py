@@ -27,6 +27,7 @@ def check_run_dir(run: Path) -> dict:
     for key in ("balanced_accuracy", "accuracy", "precision", "recall", "f1", "standing_recall", "auroc"):
         assert 0.0 <= metrics["test"][key] <= 1.0, key
     assert metrics["majority_baseline"]["balanced_accuracy"] == 0.5
+    assert metrics["best_val"]["balanced_accuracy"] >= metrics["val"]["balanced_accuracy"]  # best >= last
     assert metrics["test"]["frames"] == metrics["majority_baseline"]["frames"] > 0
     return metrics
 

@@ -19,6 +19,7 @@ import numpy as np
 
 from pedstate.features import FeatureConfig
 from pedstate.features.groups import POSE_GROUPS
+from pedstate.online import kernels
 from pedstate.online.features import FeatureStream
 from pedstate.tracks.errors import InputError
 from pedstate.tracks.track import MAX_COORD, guard_keypoints
@@ -72,6 +73,7 @@ class OnlineEstimator:
         self._ids = np.zeros(0, np.int64)  # known track ids, sorted, and their slots
         self._slots = np.zeros(0, np.int64)
         self._next_expiry = 0  # no track can be stale before this frame
+        self._last_ids = self._last_slots = None  # the previous call's ids and their slots
         self._grow(capacity)
 
     @classmethod
@@ -136,6 +138,7 @@ class OnlineEstimator:
         self._ids, self._slots = self._ids[:0], self._slots[:0]
         self._free = np.arange(self.capacity - 1, -1, -1)
         self.frame, self._next_expiry = None, 0
+        self._last_ids = self._last_slots = None
 
     @property
     def tracks(self) -> np.ndarray:
@@ -151,10 +154,14 @@ class OnlineEstimator:
         ids = np.asarray(ids)
         n = len(ids)
         keypoints, boxes = self._check(frame, ids, keypoints, boxes)
+        same = self._same_ids(frame, ids)  # before expiry moves slots
         self._expire(frame)  # first: a stale id that comes back is a new track
-        slots, found = self._find(ids)
-        if n > 1 and self._repeated(ids, slots, found):
-            raise ValueError(f"frame {frame}: a track id appears twice")
+        if same:  # a tracker's common case: last call's ids, unique and in order, none of them stale
+            slots, found = self._last_slots, np.ones(n, bool)
+        else:
+            slots, found = self._find(ids)
+            if n > 1 and self._repeated(ids, slots, found):
+                raise ValueError(f"frame {frame}: a track id appears twice")
         self.frame = frame
         new = ~found
         self._allocate(ids, slots, new)
@@ -169,6 +176,7 @@ class OnlineEstimator:
             p, state = self.net.step(x, state)
             self.state[slots] = state
         self.last_seen[slots] = frame
+        self._last_ids, self._last_slots = ids.copy(), slots
         return p
 
     def update(self, frame: int, poses: dict, boxes: dict | None = None) -> dict:
@@ -195,7 +203,8 @@ class OnlineEstimator:
             keypoints = np.asarray(keypoints, np.float32)
             if keypoints.shape != (n, 17, 3):
                 raise ValueError(f"frame {frame}: keypoints must be (N, 17, 3) for N={n} ids, got {keypoints.shape}")
-            keypoints = guard_keypoints(keypoints)
+            if not (self.stream.jit and kernels.clean(keypoints, MAX_COORD)):  # compiled: no temporaries
+                keypoints = guard_keypoints(keypoints)
         if self.needs_box:
             if boxes is None:
                 raise ValueError(f"frame {frame}: the box group needs boxes")
@@ -216,6 +225,12 @@ class OnlineEstimator:
             self._ids, self._slots = self._ids[~stale], self._slots[~stale]
         # A lower bound: tracks seen from now on only raise the oldest last_seen.
         self._next_expiry = (self.last_seen[self._slots].min() if len(self._slots) else frame) + self.max_age + 1
+
+    def _same_ids(self, frame: int, ids: np.ndarray) -> bool:
+        """The previous call's ids again, seen at most ``max_age`` frames ago (so none has expired)."""
+        last = self._last_ids
+        return (last is not None and frame - self.frame <= self.max_age and len(last) == len(ids)
+                and last.dtype == ids.dtype and np.array_equal(last, ids))
 
     def _find(self, ids: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
         """Slots of the known ids (-1 for the others) and which are known."""

@@ -93,6 +93,18 @@ def wrap(a):
 
 
 @jit
+def clean(kp, most):
+    """Whether keypoints (N, 17, 3) need no repair: coordinates within +-most, confidences in [0, 1]
+    (NaN fails). ``guard_keypoints``'s first check in one pass, without its temporaries."""
+    bad = 0
+    for i in range(kp.shape[0]):
+        for j in range(kp.shape[1]):
+            x, y, c = kp[i, j, 0], kp[i, j, 1], kp[i, j, 2]
+            bad += not (abs(x) <= most and abs(y) <= most and c >= 0.0 and c <= 1.0)
+    return bad == 0
+
+
+@jit
 def matmul(a, w, out):
     """out = a @ w for a few rows, where BLAS's call overhead is most of the cost."""
     for i in range(a.shape[0]):
@@ -142,14 +154,14 @@ def gru_cell(gi, gh, b, h, state, slots, col, out):
     """GRU update from gi = x W_i (r, z, n), gh = h W_h (r, z, n), b (4H: r, z, n_input, n_hidden)."""
     H = h.shape[1]
     for i in range(h.shape[0]):
-        for j in range(H):  # one store per loop: with two, LLVM's alias checks keep it scalar
+        s = slots[i]
+        for j in range(H):
             r = sigmoid32(gi[i, j] + gh[i, j] + b[j])
             z = sigmoid32(gi[i, H + j] + gh[i, H + j] + b[H + j])
             n = tanh32(gi[i, 2 * H + j] + b[2 * H + j] + r * (gh[i, 2 * H + j] + b[3 * H + j]))
-            out[i, j] = n + z * (h[i, j] - n)
-        s = slots[i]
-        for j in range(H):
-            state[s, col + j] = out[i, j]
+            v = n + z * (h[i, j] - n)
+            out[i, j] = v
+            state[s, col + j] = v
 
 
 @jit

@@ -83,9 +83,13 @@ def train(cfg: DictConfig, overrides: list[str] = ()) -> float | None:
     log.info("run directory: %s", out)
     trainer.fit(module, datamodule=dm, ckpt_path=cfg.ckpt_path, weights_only=True)
 
-    best = trainer.checkpoint_callback.best_model_path if trainer.checkpoint_callback else ""
+    ckpt = trainer.checkpoint_callback
+    best = ckpt.best_model_path if ckpt else ""
     metrics = {"run_dir": str(out), "best_checkpoint": best, "epochs": trainer.current_epoch,
-               "val": {k[4:]: float(v) for k, v in trainer.callback_metrics.items() if k.startswith("val/")}}
+               # the last epoch's validation metrics, and the best value of the one checkpoints follow
+               "val": {k[4:]: float(v) for k, v in trainer.callback_metrics.items() if k.startswith("val/")},
+               "best_val": {ckpt.monitor.removeprefix("val/"): float(ckpt.best_model_score)}
+               if ckpt and ckpt.monitor and ckpt.best_model_score is not None else {}}
     if cfg.test:
         trainer.test(module, datamodule=dm, ckpt_path=best or None, weights_only=True)
         metrics["test"] = module.last_metrics["test"]
@@ -98,7 +102,8 @@ def train(cfg: DictConfig, overrides: list[str] = ()) -> float | None:
         log_hparams(loggers, cfg, metrics)
         log.info("metrics: %s", out / "metrics.json")
         log.info("TensorBoard: tensorboard --logdir %s", out)
-    objective = metrics.get("val", {}).get(cfg.objective.removeprefix("val/"))
+    name = cfg.objective.removeprefix("val/")
+    objective = metrics["best_val"].get(name, metrics["val"].get(name))
     return None if objective is None or math.isnan(objective) else float(objective)
 
 
