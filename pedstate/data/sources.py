@@ -143,7 +143,8 @@ class SyntheticSource:
 
         root = generate(self.cache_dir / "synthetic", num_videos=self.num_videos, seed=self.seed)
         log.info("synthetic dataset: %s", root)
-        return JaadSource(str(root), poses=str(root / "poses" / "alphapose"), **self.jaad_kwargs).load()
+        return JaadSource(str(root), poses=str(root / "poses" / "alphapose"), cache_dir=str(self.cache_dir),
+                          **self.jaad_kwargs).load()
 
 
 def label_counts(tracks: list[Track]) -> np.ndarray:

@@ -176,7 +176,7 @@ class OnlineEstimator:
             p, state = self.net.step(x, state)
             self.state[slots] = state
         self.last_seen[slots] = frame
-        self._last_ids, self._last_slots = ids.copy(), slots
+        self._last_ids, self._last_slots, self._last_frame = ids.copy(), slots, frame
         return p
 
     def update(self, frame: int, poses: dict, boxes: dict | None = None) -> dict:
@@ -229,7 +229,7 @@ class OnlineEstimator:
     def _same_ids(self, frame: int, ids: np.ndarray) -> bool:
         """The previous call's ids again, seen at most ``max_age`` frames ago (so none has expired)."""
         last = self._last_ids
-        return (last is not None and frame - self.frame <= self.max_age and len(last) == len(ids)
+        return (last is not None and frame - self._last_frame <= self.max_age and len(last) == len(ids)
                 and last.dtype == ids.dtype and np.array_equal(last, ids))
 
     def _find(self, ids: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
