@@ -5,6 +5,7 @@ from __future__ import annotations
 import json
 import logging
 import math
+import warnings
 from dataclasses import asdict
 from pathlib import Path
 
@@ -19,6 +20,9 @@ from pedstate.tracks.errors import InputError
 from pedstate.training.module import MotionStateModule
 
 log = logging.getLogger(__name__)
+# Noise that says nothing about the run: a deprecation inside Lightning, and small epochs.
+warnings.filterwarnings("ignore", message=r".*isinstance\(treespec, LeafSpec\)")
+warnings.filterwarnings("ignore", message=r"The number of training batches .* is smaller than the logging interval")
 
 
 def build(cfg: DictConfig) -> tuple[PoseDataModule, MotionStateModule]:
