@@ -241,3 +241,10 @@ def test_missing_checkpoint_names_the_path(tmp_path):
     cfg = OmegaConf.create({"ckpt_path": str(tmp_path / "nope.ckpt"), "paths": {"output_dir": str(tmp_path)}})
     with pytest.raises(InputError, match="nope.ckpt.*checkpoint not found"):
         evaluate_checkpoint(cfg)
+
+
+def test_evaluate_cli_makes_its_own_run_directory(trained, tmp_path):
+    ckpt = json.loads((trained / "run" / "metrics.json").read_text())["best_checkpoint"]
+    run_cli("pedstate.evaluate", f"ckpt_path={ckpt}", "plots=false", cache=trained / "cache", cwd=tmp_path)
+    (run,) = (tmp_path / "outputs" / "evaluate" / "runs").iterdir()
+    assert ":" not in run.name and json.loads((run / "metrics.json").read_text())["metrics"]["frames"] > 0

@@ -159,6 +159,8 @@ def test_alphapose_source_partial_poses(tmp_path):
     (poses / "video_0001.json").write_text(json.dumps(entries))
     (track,) = JaadSource(str(root), poses=str(poses)).load()["train"][:1]
     assert track.pose_mask.tolist() == [True, False] * 5 and (track.labels >= 0).all()
+    (only_posed,) = JaadSource(str(root), poses=str(poses), require_pose=True).load()["train"][:1]
+    assert ((only_posed.labels >= 0) == only_posed.pose_mask).all()
 
 
 def test_link_detections_gap_and_crossing():

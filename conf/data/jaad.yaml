@@ -14,6 +14,8 @@ pose_format: alphapose  # alphapose | openpose | coco
 # which frames count (train and score): occlusion at most this (none | part | full), box height floor (px)
 max_occlusion: part
 min_height: 0
+# true: frames without a matched pose are not trained or scored either
+require_pose: false
 # box overlap needed to attach a pose to an annotated track
 min_iou: 0.3
 # false: count and log bad entries instead of stopping at the first one

@@ -35,6 +35,8 @@ class JaadSource:
         pose_format: alphapose (<video>.json), coco (<video>.json) or openpose (<video>/*_keypoints.json).
         max_occlusion: frames more occluded than this (none < part < full) are neither trained nor scored.
         min_height: frames with a box lower than this (pixels) are neither trained nor scored.
+        require_pose: frames without a matched pose are neither trained nor scored (e.g. to score
+            only the frames a pose sample covers); by default they count, with a missing pose.
         min_iou: box overlap needed to attach a pose to a track.
         strict: raise on bad entries; False counts and logs skips instead.
         cache_dir: where parsed annotations are cached (None: no cache).
@@ -43,7 +45,7 @@ class JaadSource:
     def __init__(self, root: str, split: str = "default", subsets: dict | None = None,
                  holdout_every: int | None = None, poses: str | None = None, pose_format: str = "alphapose",
                  max_occlusion: str = "part", min_height: float = 0.0, min_iou: float = 0.3,
-                 strict: bool = True, cache_dir: str | None = None):
+                 strict: bool = True, cache_dir: str | None = None, require_pose: bool = False):
         self.root = Path(root)
         self.split = split
         self.subsets = {k: list(v) for k, v in (subsets or {"train": ["train"], "val": ["val"], "test": ["test"]}).items()}
@@ -56,7 +58,7 @@ class JaadSource:
         if max_occlusion not in OCCLUSION:
             raise ValueError(f"data.max_occlusion must be one of {list(OCCLUSION)}, got {max_occlusion!r}")
         self.max_occlusion = OCCLUSION[max_occlusion]
-        self.min_height, self.min_iou, self.strict = min_height, min_iou, strict
+        self.min_height, self.min_iou, self.strict, self.require_pose = min_height, min_iou, strict, require_pose
         self.cache_dir = Path(cache_dir) / "jaad" if cache_dir else None
 
     def videos(self) -> dict[str, list[str]]:
@@ -95,6 +97,8 @@ class JaadSource:
         for t in tracks:
             h = t.boxes[:, 3] - t.boxes[:, 1]
             t.labels[(t.occlusion > self.max_occlusion) | (h < self.min_height)] = UNKNOWN
+            if self.require_pose:
+                t.labels[~t.pose_mask] = UNKNOWN
         out = {}
         for name, vids in subsets.items():
             out[name] = [t for v in vids for t in by_video[v]]

@@ -32,7 +32,7 @@ LS, RS, LH, RH = J["l_shoulder"], J["r_shoulder"], J["l_hip"], J["r_hip"]
 @jit
 def step(kp, box, slots, new, thr, prev, cols, F):
     """kp (N, 17, 3) float32, box (N, d_box) float32 (the box group, computed outside), slots (N,),
-    new (N,) bool, thr float32, prev (slots, NPREV) float64 read and updated in place;
+    new (N,) bool, thr float32, prev (NPREV, slots) float64 read and updated in place;
     cols = [c_pos, c_dist, dynamic distance 0|1, c_ang, c_dyn, c_box, D], -1 for an absent group.
     Writes the features, transposed, to F[:, :N] (F: (D, >= N) float32)."""
     c_pos, c_dist, dyn, c_ang, c_dyn, c_box = cols[0], cols[1], cols[2] > 0, cols[3], cols[4], cols[5]
@@ -41,6 +41,7 @@ def step(kp, box, slots, new, thr, prev, cols, F):
     H, IH = np.empty(CHUNK), np.empty(CHUNK)
     DX, DY, SN, CS = np.empty((16, CHUNK)), np.empty((16, CHUNK)), np.empty((16, CHUNK)), np.empty((16, CHUNK))
     OK, ANG, OKD, P = np.empty((16, CHUNK)), np.empty((16, CHUNK)), np.empty((4, CHUNK)), np.empty((NPREV, CHUNK))
+    S = np.empty((4, CHUNK))  # the helpers' scratch rows, allocated once
     for c0 in range(0, len(slots), CHUNK):
         m = min(CHUNK, len(slots) - c0)
         Fc = F[:, c0:c0 + m]
@@ -49,13 +50,13 @@ def step(kp, box, slots, new, thr, prev, cols, F):
                 for j in range(17):
                     X[j, t], Y[j, t] = kp[c0 + t, j, 0], kp[c0 + t, j, 1]
                     V[j, t] = 1.0 if kp[c0 + t, j, 2] >= thr else 0.0
-            _height(Y, V, H, IH, m)
+            _height(Y, V, H, IH, S, m)
         if c_pos >= 0:
-            _position(X, Y, V, IH, Fc, c_pos, m)
+            _position(X, Y, V, IH, S[0], Fc, c_pos, m)
         if c_dist >= 0:
-            _distance(X, Y, V, H, IH, OKD, Fc, c_dist, m)
+            _distance(X, Y, V, H, IH, OKD, S[0], Fc, c_dist, m)
         if c_ang >= 0 or c_dyn >= 0:
-            _directions(X, Y, V, DX, DY, SN, CS, OK, m)
+            _directions(X, Y, V, DX, DY, SN, CS, OK, S[0], m)
         if c_ang >= 0:
             for r in range(16):
                 for t in range(m):
@@ -71,10 +72,10 @@ def step(kp, box, slots, new, thr, prev, cols, F):
                 for t in range(m):
                     ANG[8 + k, t] = wrap(ANG[k, t] - ANG[k + 4, t]) * OK[8 + k, t]
         if dyn or c_dyn >= 0:
-            for t in range(m):  # each slot's previous frame; a new track has none
-                s = slots[c0 + t]
-                for k in range(NPREV):
-                    P[k, t] = prev[s, k]
+            for k in range(NPREV):  # each slot's previous frame; a new track has none
+                for t in range(m):
+                    P[k, t] = prev[k, slots[c0 + t]]
+            for t in range(m):
                 if new[c0 + t]:
                     P[:, t] = np.nan
         if dyn:
@@ -82,19 +83,17 @@ def step(kp, box, slots, new, thr, prev, cols, F):
                 for t in range(m):
                     d = Fc[c_dist + k, t] - P[k, t]
                     Fc[c_dist + 12 + k, t] = d if OKD[k % 4, t] > 0.0 and d == d else 0.0  # d is NaN: no previous
-            for t in range(m):  # this frame becomes the previous one
-                s = slots[c0 + t]
-                for k in range(12):
-                    prev[s, k] = Fc[c_dist + k, t] if OKD[k % 4, t] > 0.0 else np.nan
+            for k in range(12):  # this frame becomes the previous one
+                for t in range(m):
+                    prev[k, slots[c0 + t]] = Fc[c_dist + k, t] if OKD[k % 4, t] > 0.0 else np.nan
         if c_dyn >= 0:
             for r in range(16):
                 for t in range(m):
                     d = wrap(ANG[r, t] - P[12 + r, t])
                     Fc[c_dyn + r, t] = d if OK[r, t] > 0.0 and d == d else 0.0
-            for t in range(m):
-                s = slots[c0 + t]
-                for r in range(16):
-                    prev[s, 12 + r] = ANG[r, t] if OK[r, t] > 0.0 else np.nan
+            for r in range(16):
+                for t in range(m):
+                    prev[12 + r, slots[c0 + t]] = ANG[r, t] if OK[r, t] > 0.0 else np.nan
         if c_box >= 0:
             for k in range(box.shape[1]):
                 for t in range(m):
@@ -103,9 +102,11 @@ def step(kp, box, slots, new, thr, prev, cols, F):
 
 # Each loop below stores to one row: with more, LLVM's alias checks give up and the loop stays scalar.
 @jit
-def _height(Y, V, H, IH, m):
-    """H: height of the valid keypoints' box, floored; IH = 1 / H."""
-    top, bottom, cnt = np.full(m, np.inf), np.full(m, -np.inf), np.zeros(m)
+def _height(Y, V, H, IH, S, m):
+    """H: height of the valid keypoints' box, floored; IH = 1 / H. S: scratch (>= 3, >= m)."""
+    top, bottom, cnt = S[0], S[1], S[2]
+    for t in range(m):
+        top[t], bottom[t], cnt[t] = np.inf, -np.inf, 0.0
     for j in range(17):
         for t in range(m):
             top[t] = min(top[t], Y[j, t] if V[j, t] > 0.0 else np.inf)
@@ -120,8 +121,7 @@ def _height(Y, V, H, IH, m):
 
 
 @jit
-def _position(X, Y, V, IH, F, c, m):
-    keep = np.empty(m)
+def _position(X, Y, V, IH, keep, F, c, m):
     for t in range(m):
         keep[t] = V[LS, t] * V[RS, t] * IH[t]
     for k in range(10):
@@ -133,9 +133,8 @@ def _position(X, Y, V, IH, F, c, m):
 
 
 @jit
-def _distance(X, Y, V, H, IH, OK, F, c, m):
+def _distance(X, Y, V, H, IH, OK, ihip, F, c, m):
     """Pair distances / hip width, dx / H, dy / H; OK[k] the pairs' validity."""
-    ihip = np.empty(m)
     for t in range(m):
         hx, hy = X[LH, t] - X[RH, t], Y[LH, t] - Y[RH, t]
         ihip[t] = 1.0 / max(math.sqrt(hx * hx + hy * hy) * (V[LH, t] * V[RH, t]), HIP_FLOOR * H[t])
@@ -153,9 +152,8 @@ def _distance(X, Y, V, H, IH, OK, F, c, m):
 
 
 @jit
-def _directions(X, Y, V, DX, DY, SN, CS, OK, m):
+def _directions(X, Y, V, DX, DY, SN, CS, OK, inv, m):
     """The 16 raw angles as direction vectors (DX, DY) and sin/cos, with their validity."""
-    inv = np.empty(m)
     for k in range(12):
         a, b, r = SEG[k, 0], SEG[k, 1], ROW[k]
         for t in range(m):
