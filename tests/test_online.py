@@ -123,6 +123,29 @@ def test_dict_api_and_expiry():
     assert list(a.tracks) == ["ped_a"]  # ped_b last seen at frame 2, dropped at frame 5 (> 2 frames)
 
 
+@pytest.mark.parametrize("gap", [1, 4])  # max_age 2: a gap of 4 frames drops every track
+def test_same_ids_as_last_frame_equal_the_general_lookup(gap):
+    """The repeated-ids fast path (last call's ids again) against the general one (the ids reordered)."""
+    cfg = CONFIGS["all"]
+    net = make_net(cfg)
+    name = "fast" if kernels.AVAILABLE else "numpy"
+    same, mixed = (OnlineEstimator(backend(net, name), cfg, max_age=2) for _ in range(2))
+    tracks = [make_track(12, walking=i % 2 == 0, seed=i) for i in range(5)]
+    ids = np.array([11, 4, 7, 30, 2])
+    frames = [0, 1, 2, 2 + gap, 3 + gap, 3 + 2 * gap]
+    for k, f in enumerate(frames):
+        kp = np.stack([t.keypoints[k] for t in tracks])
+        order = np.roll(np.arange(5), k)  # a different order each call: never the fast path
+        p_same = same.update_arrays(f, ids, kp)
+        p_mixed = mixed.update_arrays(f, ids[order], kp[order])
+        np.testing.assert_allclose(p_same[order], p_mixed, atol=1e-7, err_msg=f"frame {f}")
+        if k == 3:
+            fresh = OnlineEstimator(backend(net, name), cfg).update_arrays(f, ids, kp)
+            assert np.array_equal(p_same, fresh) == (gap > 2)  # dropped tracks start afresh
+        if k == 4:
+            same.update_arrays(f + 0.5, ids[:0], kp[:0])  # an empty frame in between
+
+
 def test_bad_calls_are_named():
     cfg = CONFIGS["pose_box"]
     est = OnlineEstimator(backend(make_net(cfg), "numpy"), cfg)

@@ -71,9 +71,9 @@ def atan2(y, x):
     """IEEE atan2 semantics (signed zeros included) in float64."""
     ax, ay = abs(x), abs(y)
     hi, lo = max(ax, ay), min(ax, ay)
-    t = lo / hi if hi > 0.0 else 0.0
-    big = t > 0.66  # Cephes: atan(t) = pi/4 + atan((t - 1) / (t + 1)) above 0.66
-    u = (t - 1.0) / (t + 1.0) if big else t
+    big = lo > 0.66 * hi  # t = lo / hi > 0.66; Cephes: atan(t) = pi/4 + atan((t - 1) / (t + 1)) there
+    # One division for u either way: (t - 1) / (t + 1) = (lo - hi) / (lo + hi).
+    u = (lo - hi if big else lo) / (lo + hi if big else (hi if hi > 0.0 else 1.0))
     z = u * u
     p = (((P0 * z + P1) * z + P2) * z + P3) * z + P4
     q = ((((z + Q0) * z + Q1) * z + Q2) * z + Q3) * z + Q4

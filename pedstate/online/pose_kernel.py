@@ -6,7 +6,7 @@ feature is a loop along tracks that the compiler vectorises, the layout of ``fea
 matrix the network multiplies, which BLAS reads as it is. Computed in float64 from the float32
 keypoints; validity is compared in float32, as NumPy compares float32 confidences. A segment's
 sin/cos are its direction cosines (-dy / r, dx / r), exact, so only the dynamic angles need
-``atan2``. Each slot's previous observation (``prev``, NPREV columns: 12 distances, then 16 raw
+``atan2``. Each slot's previous observation (``prev``, NPREV rows x slots: 12 distances, then 16 raw
 angles, NaN where the feature was missing) is gathered per block, differenced, and written back.
 """
 
