@@ -7,12 +7,11 @@ import logging
 import lightning as L
 import numpy as np
 import torch
+from lightning.pytorch.overrides.distributed import UnrepeatedDistributedSampler
 from torch.utils.data import DataLoader
 
 from pedstate.data.sources import label_counts
 from pedstate.features import FeatureConfig, group_dims
-from lightning.pytorch.overrides.distributed import UnrepeatedDistributedSampler
-
 from pedstate.sequences import TrackDataset, TrackFeatures, WindowDataset, collate
 from pedstate.sequences.cache import load_or_build
 
