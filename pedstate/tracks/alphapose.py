@@ -19,6 +19,7 @@ import numpy as np
 
 from pedstate.tracks.errors import InputError
 from pedstate.tracks.keypoints import NUM_JOINTS
+from pedstate.tracks.track import guard_keypoints
 
 
 @dataclass
@@ -51,7 +52,8 @@ def frame_number(image_id, path, entry: str) -> int:
 
 
 def sanitize_keypoints(kp, path, entry: str, num_joints: int = NUM_JOINTS) -> np.ndarray:
-    """(J, 3) float32 with finite coordinates; non-finite joints become missing (conf 0)."""
+    """(J, 3) float32 keypoints of one entry: the wrong count or a negative/NaN confidence is an
+    error naming the entry; the rest is repaired by ``guard_keypoints`` (non-finite joints missing)."""
     try:
         if not isinstance(kp, (list, tuple, np.ndarray)):
             raise TypeError
@@ -65,10 +67,7 @@ def sanitize_keypoints(kp, path, entry: str, num_joints: int = NUM_JOINTS) -> np
     conf = kp[:, 2]
     if np.any(conf < 0) or np.any(np.isnan(conf)):
         raise InputError(path, entry, "negative or NaN keypoint confidence", "confidences must lie in [0, 1]")
-    bad = ~np.isfinite(kp[:, :2]).all(axis=1)
-    kp[bad] = 0.0
-    kp[:, 2] = np.clip(kp[:, 2], 0.0, 1.0)
-    return kp
+    return guard_keypoints(kp)
 
 
 def box_of(values, path, entry: str) -> np.ndarray:
