@@ -106,8 +106,8 @@ def test_parallel_launchers_survive_a_bad_override(tmp_path, launcher):
     assert proc.returncode != 0
     md = report(sweep, plots=False)
     rows = read_csv(sweep)
-    assert (rows["model.rnn=gru"]["finished"], rows["model.rnn=gru"]["failed"]) == ("2", "0")
-    assert (rows["model.rnn=bogus"]["finished"], rows["model.rnn=bogus"]["failed"]) == ("0", "2")
+    assert (rows["model.rnn=gru"]["finished"], rows["model.rnn=gru"]["failed"]) == ("2", "0"), md
+    assert (rows["model.rnn=bogus"]["finished"], rows["model.rnn=bogus"]["failed"]) == ("0", "2"), md
     assert 0.0 <= float(rows["model.rnn=gru"]["balanced_accuracy_mean"]) <= 1.0
     assert "model.rnn must be 'gru' or 'lstm'" in md
 

@@ -86,6 +86,25 @@ def test_damaged_dataset_is_detected_and_rebuilt(tmp_path, damage):
     assert _files(d) == clean
 
 
+def test_a_copy_published_meanwhile_by_another_process_is_kept(tmp_path, monkeypatch):
+    # Another job publishes the same dataset while this one generates: its copy may already be
+    # read, so it must stay in place, untouched, and this job's own copy is dropped.
+    from pedstate.synthetic import dataset
+
+    write_splits, theirs = dataset.writer.write_splits, {}
+
+    def publish_first(*args, **kwargs):
+        monkeypatch.setattr(dataset.writer, "write_splits", write_splits)
+        d = generate(tmp_path, num_videos=2, seed=5, progress=False)
+        theirs.update(dir=d, inode=d.stat().st_ino, files=_files(d))
+        write_splits(*args, **kwargs)
+
+    monkeypatch.setattr(dataset.writer, "write_splits", publish_first)
+    d = generate(tmp_path, num_videos=2, seed=5, progress=False)
+    assert d == theirs["dir"] and d.stat().st_ino == theirs["inode"] and _files(d) == theirs["files"]
+    assert not list(tmp_path.glob(".t*"))
+
+
 def test_annotation_xml(small):
     root = ET.parse(small / "annotations" / "video_0001.xml").getroot()
     assert root.findtext("version") == "1.1"

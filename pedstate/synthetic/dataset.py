@@ -121,12 +121,26 @@ def generate(root: str | Path, *, num_videos: int = 60, seed: int = 0, progress:
     (tmp / "params.json").write_text(json.dumps(p, sort_keys=True, indent=1) + "\n")
     done = {"version": GENERATOR_VERSION, "files": manifest(tmp)}
     (tmp / "DONE").write_text(json.dumps(done) + "\n")  # last file; the rename publishes all
+    return _publish(tmp, final)
+
+
+def _publish(tmp: Path, final: Path) -> Path:
+    """Rename ``tmp`` to ``final``. A copy another process published meanwhile is kept (it may
+    be in use); a damaged one is renamed aside first, so no reader sees it half deleted."""
     if final.exists():
-        shutil.rmtree(final, ignore_errors=True)  # a damaged copy, or debris of an older layout
+        if intact(final):
+            shutil.rmtree(tmp, ignore_errors=True)
+            return final
+        trash = final.with_name(f".trash-{final.name}-{os.getpid()}")
+        try:
+            os.replace(final, trash)
+        except OSError:  # another process moved it first
+            pass
+        shutil.rmtree(trash, ignore_errors=True)
     try:
         os.replace(tmp, final)
     except OSError:  # another process published the same dataset first
         shutil.rmtree(tmp, ignore_errors=True)
-        if not (final / "DONE").exists():
+        if not intact(final):
             raise
     return final
