@@ -1,9 +1,11 @@
 """One table from a finished multirun: ``python -m pedstate.report <multirun dir>``.
 
 Writes report.md, report.csv and plots/ into that directory and prints the Markdown:
-one row per configuration (its overrides, seed excluded), mean ± std over seeds of each
-test metric, finished and failed jobs; for the feature ablation also the paper's Table III
-layout with the paper's numbers alongside, and a bar chart.
+one row per configuration (its overrides, seed and CV fold excluded), mean ± std over seeds
+and folds of each test metric, finished and failed jobs; for the feature ablation also the
+paper's Table III layout with the paper's numbers alongside, and a bar chart. ``--split val``
+scores each job's best checkpoint on its validation subset instead: what settings are chosen
+on (``sweep=cv`` is cross-validation by video), never the test set.
 """
 
 from __future__ import annotations
@@ -34,22 +36,24 @@ def table(header: list[str], rows: list[list[str]]) -> list[str]:
     return [line(header), "|" + "|".join("---" for _ in header) + "|", *map(line, rows)]
 
 
-def markdown(sweep_dir: Path, jobs: list[Job], rows: list[Row], shared: dict, plots: list[str]) -> str:
+def markdown(sweep_dir: Path, jobs: list[Job], rows: list[Row], shared: dict, plots: list[str],
+             split: str = "test") -> str:
     done = sum(j.finished for j in jobs)
     data = data_name(sweep_dir, jobs)
+    scored = "Test metrics" if split == "test" else "Validation metrics of each job's best checkpoint"
     lines = [f"# Sweep report: {sweep_dir.name}", "",
              f"Data: {data}. Jobs: {len(jobs)} ({done} finished, {len(jobs) - done} failed)."
              + (f" Shared overrides: `{' '.join(f'{k}={v}' for k, v in shared.items())}`." if shared else ""),
-             "Test metrics, mean ± sample std over seeds (n = finished jobs of the row; "
+             f"{scored}, mean ± sample std over seeds and folds (n = finished jobs of the row; "
              "walking = positive class).", ""]
     lines += table(["configuration", "finished", "failed", *(name for _, name in METRICS)],
                    [[f"`{r.label}`", str(len(r.finished)), str(r.failed), *(fmt(*r.mean_std(m)) for m, _ in METRICS)]
                     for r in rows])
     base, base_bal = baseline(jobs), baseline(jobs, "balanced_accuracy")
-    if base is not None:
+    if base is not None and split == "test":
         lines += ["", f"Majority baseline (always the training majority) on the same test frames: "
                       f"accuracy {base:.3f}, balanced accuracy {base_bal:.3f}."]
-    if is_ablation(rows):
+    if is_ablation(rows) and split == "test":
         lines += ["", "## Table III: feature ablation (accuracy)", "",
                   *table(["features", "paper (JAAD)", f"this sweep ({data})", "balanced acc. (this sweep)", "seeds"],
                          [[TABLE_III[r.settings["features"]][0], f"{TABLE_III[r.settings['features']][1]:.3f}",
@@ -84,11 +88,15 @@ def write_csv(path: Path, rows: list[Row]) -> None:
                         *(f"{v:.6f}" for m, _ in METRICS for v in r.mean_std(m))])
 
 
-def bar_charts(sweep_dir: Path, jobs: list[Job], rows: list[Row]) -> list[str]:
+def bar_charts(sweep_dir: Path, jobs: list[Job], rows: list[Row], split: str = "test") -> list[str]:
     if importlib.util.find_spec("matplotlib") is None or not any(r.finished for r in rows):
         return []
     from pedstate.evaluation.plots import bars_figure, save
 
+    if split == "val":
+        bars = [bar_row(r, "balanced_accuracy", short_label(r)) for r in rows]
+        fig = bars_figure(bars, "balanced_accuracy", f"{sweep_dir.name} (validation)", 0.5, "chance / majority")
+        return [str(save(fig, sweep_dir / "plots" / "balanced_accuracy_val.png"))]
     if is_ablation(rows):
         ordered = ablation_order(rows)
         bars = [bar_row(r, "accuracy", *TABLE_III[r.settings["features"]]) for r in ordered]
@@ -120,14 +128,28 @@ def bar_row(row: Row, metric: str, name: str, paper: float | None = None) -> dic
     return {"name": name, "mean": mean, "std": std, "paper": paper, "n": len(row.finished)}
 
 
-def report(sweep_dir: str | Path, plots: bool = True) -> str:
-    sweep_dir = Path(sweep_dir)
+def pick_split(sweep_dir: str | Path, split: str | None = None) -> str:
+    """``split``, or when None: test, unless no job was tested and some were validated (``sweep=cv``)."""
+    if split is not None:
+        return split
     jobs = collect(sweep_dir)
+    return "val" if not any(j.scores for j in jobs) and any(j.metrics.get("best_val") for j in jobs) else "test"
+
+
+def file_name(split: str) -> str:
+    return "report" if split == "test" else "report-val"
+
+
+def report(sweep_dir: str | Path, plots: bool = True, split: str | None = None) -> str:
+    """Write report.md / report.csv (split val: report-val.md / .csv) and return the Markdown."""
+    sweep_dir = Path(sweep_dir)
+    split = pick_split(sweep_dir, split)
+    jobs = collect(sweep_dir, split)
     rows, shared = group_rows(jobs)
-    pngs = bar_charts(sweep_dir, jobs, rows) if plots else []
-    md = markdown(sweep_dir, jobs, rows, shared, pngs)
-    (sweep_dir / "report.md").write_text(md)
-    write_csv(sweep_dir / "report.csv", rows)
+    pngs = bar_charts(sweep_dir, jobs, rows, split) if plots else []
+    md = markdown(sweep_dir, jobs, rows, shared, pngs, split)
+    (sweep_dir / f"{file_name(split)}.md").write_text(md)
+    write_csv(sweep_dir / f"{file_name(split)}.csv", rows)
     return md
 
 
@@ -135,14 +157,19 @@ def main(argv: list[str] | None = None) -> int:
     ap = argparse.ArgumentParser(prog="python -m pedstate.report", description=__doc__.split("\n\n")[0])
     ap.add_argument("sweep_dir", help="a multirun directory, e.g. outputs/train/multiruns/<time>_ablation_<pid>")
     ap.add_argument("--no-plots", action="store_true", help="skip the bar chart")
+    ap.add_argument("--split", choices=["test", "val"], default=None,
+                    help="val: the best checkpoints' validation metrics (choose settings on these); "
+                         "default: test, or val for a sweep that ran no test (sweep=cv)")
     args = ap.parse_args(argv)
     try:
-        md = report(args.sweep_dir, plots=not args.no_plots)
+        split = pick_split(args.sweep_dir, args.split)
+        md = report(args.sweep_dir, plots=not args.no_plots, split=split)
     except FileNotFoundError as err:
         print(f"error: {err}", file=sys.stderr)
         return 2
     print(md)
-    print(f"written: {Path(args.sweep_dir) / 'report.md'}, {Path(args.sweep_dir) / 'report.csv'}", file=sys.stderr)
+    out = Path(args.sweep_dir) / file_name(split)
+    print(f"written: {out}.md, {out}.csv", file=sys.stderr)
     return 0
 
 

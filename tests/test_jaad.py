@@ -64,6 +64,14 @@ def test_holdout_is_every_nth_sorted_video(tmp_path):
     subsets = JaadSource(str(root), subsets={"train": ["train"]}, holdout_every=5).videos()
     assert subsets["val"] == ["video_0005", "video_0010", "video_0015", "video_0020"]
     assert len(subsets["train"]) == 16 and not set(subsets["train"]) & set(subsets["val"])
+    # holdout_fold k of N: the folds partition the train videos (N-fold cross-validation by video)
+    folds = [JaadSource(str(root), subsets={"train": ["train"]}, holdout_every=5, holdout_fold=k).videos()
+             for k in range(5)]
+    assert folds[4] == subsets and folds[0]["val"] == ["video_0001", "video_0006", "video_0011", "video_0016"]
+    assert sorted(v for f in folds for v in f["val"]) == videos
+    assert all(sorted(f["train"] + f["val"]) == videos for f in folds)
+    with pytest.raises(ValueError, match="holdout_fold must be in 0..data.holdout_every-1"):
+        JaadSource(str(root), subsets={"train": ["train"]}, holdout_every=5, holdout_fold=5)
 
 
 def test_ego_and_filters(tmp_path):

@@ -13,6 +13,7 @@ from hydra._internal.core_plugins.basic_sweeper import BasicSweeper
 from hydra.core.override_parser.overrides_parser import OverridesParser
 
 import pedstate.config  # noqa: F401 (registers the ${pid:} resolver)
+from pedstate.data import SyntheticSource
 from pedstate.report import report
 from tests.cli import ROOT, TINY, run_cli
 
@@ -76,8 +77,8 @@ def multirun(tmp_path, *overrides) -> tuple[Path, object]:
     return sweep, proc
 
 
-def read_csv(sweep: Path) -> dict[str, dict]:
-    with (sweep / "report.csv").open() as f:
+def read_csv(sweep: Path, name: str = "report.csv") -> dict[str, dict]:
+    with (sweep / name).open() as f:
         return {r["configuration"]: r for r in csv.DictReader(f)}
 
 
@@ -110,6 +111,22 @@ def test_parallel_launchers_survive_a_bad_override(tmp_path, launcher):
     assert (rows["model.rnn=bogus"]["finished"], rows["model.rnn=bogus"]["failed"]) == ("0", "2"), md
     assert 0.0 <= float(rows["model.rnn=gru"]["balanced_accuracy_mean"]) <= 1.0
     assert "model.rnn must be 'gru' or 'lstm'" in md
+
+
+def test_cv_sweep_validates_on_every_training_video_once_and_never_tests(tmp_path):
+    sweep, proc = multirun(tmp_path, "sweep=cv", "data.holdout_every=2")
+    assert proc.returncode == 0, proc.stderr[-2000:]
+    jobs = [json.loads((sweep / k / "metrics.json").read_text()) for k in ("0", "1")]
+    assert all("test" not in m and m["best_val"]["frames"] > 0 for m in jobs)
+    pooled = SyntheticSource(str(tmp_path / "cache"), num_videos=10,
+                             subsets={"train": ["train", "val"]}).load()["train"]
+    assert sum(m["best_val"]["frames"] for m in jobs) == sum(int((t.labels >= 0).sum()) for t in pooled)
+    md = report(sweep, plots=False)  # nothing was tested: the report scores validation
+    assert md.count("Validation metrics of each job's best checkpoint") == 1 and "| `(all jobs)` | 2 | 0 |" in md
+    row = next(iter(read_csv(sweep, "report-val.csv").values()))
+    mean = sum(m["best_val"]["balanced_accuracy"] for m in jobs) / 2
+    assert float(row["balanced_accuracy_mean"]) == pytest.approx(mean, abs=1e-6)
+    assert "finished without test metrics (test=false?)" in report(sweep, plots=False, split="test")
 
 
 def test_optuna_sweeper_runs_in_memory(tmp_path):

@@ -28,6 +28,11 @@ def check_run_dir(run: Path) -> dict:
         assert 0.0 <= metrics["test"][key] <= 1.0, key
     assert metrics["majority_baseline"]["balanced_accuracy"] == 0.5
     assert metrics["best_val"]["balanced_accuracy"] >= metrics["val"]["balanced_accuracy"]  # best >= last
+    # best_val is the best checkpoint rescored on val: equal to the score the checkpoint callback kept
+    best = torch.load(metrics["best_checkpoint"], weights_only=True)["callbacks"]
+    kept = next(v["best_model_score"] for v in best.values() if v.get("monitor") == "val/balanced_accuracy")
+    assert metrics["best_val"]["balanced_accuracy"] == pytest.approx(float(kept), abs=1e-5)
+    assert 0 <= metrics["best_val"]["standing_recall"] <= 1 and metrics["best_val"]["frames"] > 0
     assert metrics["test"]["frames"] == metrics["majority_baseline"]["frames"] > 0
     return metrics
 

@@ -8,6 +8,8 @@ split: default
 subsets: null
 # every N-th train video (by sorted name) becomes the val subset; needs subsets without val
 holdout_every: null
+# which of those N interleaved groups is held out: 0..N-1 (null = N-1); sweep=cv sweeps it
+holdout_fold: null
 # pose-estimator output, one entry per video (docs/data.md); null = no poses (features=box)
 poses: null
 pose_format: alphapose  # alphapose | openpose | coco

@@ -30,6 +30,8 @@ class JaadSource:
         subsets: subset name -> the split files it is made of, e.g. {"train": ["train", "val"]}.
         holdout_every: if set, every N-th video of the train subset (sorted by name, the N-th,
             2N-th, ...) is moved to a "val" subset: the validation hold-out of the paper protocol.
+        holdout_fold: which of the N interleaved groups is held out (0..N-1; None = N-1, the
+            N-th, 2N-th, ...): sweeping it over 0..N-1 is N-fold cross-validation by video.
         poses: directory of pose-estimator output, one entry per video (see pose_format);
             None = no poses (every frame a missing pose; only the ``box`` group carries information).
         pose_format: alphapose (<video>.json), coco (<video>.json) or openpose (<video>/*_keypoints.json).
@@ -43,7 +45,7 @@ class JaadSource:
     """
 
     def __init__(self, root: str, split: str = "default", subsets: dict | None = None,
-                 holdout_every: int | None = None, poses: str | None = None, pose_format: str = "alphapose",
+                 holdout_every: int | None = None, holdout_fold: int | None = None, poses: str | None = None, pose_format: str = "alphapose",
                  max_occlusion: str = "part", min_height: float = 0.0, min_iou: float = 0.3,
                  strict: bool = True, cache_dir: str | None = None, require_pose: bool = False):
         self.root = Path(root)
@@ -52,7 +54,11 @@ class JaadSource:
         if holdout_every is not None and (holdout_every < 2 or "train" not in self.subsets or "val" in self.subsets):
             raise ValueError("data.holdout_every needs an integer >= 2, a train subset and no val subset "
                              f"(got holdout_every={holdout_every}, subsets={list(self.subsets)})")
+        if holdout_fold is not None and not (holdout_every and 0 <= holdout_fold < holdout_every):
+            raise ValueError(f"data.holdout_fold must be in 0..data.holdout_every-1 (got holdout_fold={holdout_fold}, "
+                             f"holdout_every={holdout_every})")
         self.holdout_every = holdout_every
+        self.holdout_fold = holdout_every - 1 if holdout_every and holdout_fold is None else holdout_fold
         self.poses = Path(poses) if poses else None
         self.pose_format = check_format(pose_format)
         if max_occlusion not in OCCLUSION:
@@ -66,9 +72,9 @@ class JaadSource:
         out = {name: [v for f in files for v in read_split(self.root, self.split, f)] for name, files in self.subsets.items()}
         if self.holdout_every:
             train = sorted(out["train"])
-            n = self.holdout_every
-            out["val"] = train[n - 1 :: n]
-            out["train"] = [v for i, v in enumerate(train) if i % n != n - 1]
+            n, k = self.holdout_every, self.holdout_fold
+            out["val"] = train[k::n]
+            out["train"] = [v for i, v in enumerate(train) if i % n != k]
         for name, vids in out.items():
             missing = [v for v in vids if not (self.root / "annotations" / f"{v}.xml").is_file()]
             if missing and self.strict:

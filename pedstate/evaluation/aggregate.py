@@ -17,7 +17,7 @@ METRICS = (
 # The paper's Table III (accuracy on JAAD), in its order.
 TABLE_III = {"all": ("all", 0.887), "no_position": ("w/o position", 0.873), "no_distance": ("w/o distance", 0.870),
              "no_angle": ("w/o angle", 0.851), "no_dynamic": ("w/o dynamic", 0.868)}
-SEED_KEYS = ("seed",)
+SEED_KEYS = ("seed", "data.holdout_fold")  # averaged over like seeds: the folds of sweep=cv
 
 
 @dataclass
@@ -38,7 +38,7 @@ class Row:
         return len(self.jobs) - len(self.finished)
 
     def values(self, metric: str) -> np.ndarray:
-        return np.array([j.metrics["test"].get(metric, np.nan) for j in self.finished], np.float64)
+        return np.array([j.scores.get(metric, np.nan) for j in self.finished], np.float64)
 
     def mean_std(self, metric: str) -> tuple[float, float]:
         """Mean and sample std (n-1) over finished seeds; std NaN below 2 values."""

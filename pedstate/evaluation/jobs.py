@@ -17,6 +17,8 @@ from omegaconf import OmegaConf
 from pedstate.evaluation.status import read_status
 
 FINISHED = "completed"
+# what a report scores: a job's test metrics, or its best checkpoint's on the validation subset
+SPLITS = {"test": "test", "val": "best_val"}
 
 
 @dataclass
@@ -26,6 +28,11 @@ class Job:
     status: str  # completed | failed | killed or unfinished | not started
     error: str = ""
     metrics: dict = field(default_factory=dict)
+    split: str = "test"  # which metrics ``scores`` are (SPLITS)
+
+    @property
+    def scores(self) -> dict:
+        return self.metrics.get(SPLITS[self.split], {})
 
     @property
     def finished(self) -> bool:
@@ -39,7 +46,7 @@ def _order(name: str):
     return (0, int(name), "") if name.isdigit() else (1, 0, name)
 
 
-def read_job(job_dir: Path) -> Job:
+def read_job(job_dir: Path, split: str = "test") -> Job:
     overrides = [str(o) for o in OmegaConf.load(job_dir / ".hydra" / "overrides.yaml")]
     metrics_file = job_dir / "metrics.json"
     metrics = json.loads(metrics_file.read_text()) if metrics_file.is_file() else {}
@@ -47,9 +54,10 @@ def read_job(job_dir: Path) -> Job:
     state = status.get("status") or (FINISHED if "test" in metrics else "killed or unfinished")
     if state == "running":
         state = "killed or unfinished"
-    if state == FINISHED and "test" not in metrics:
-        state, status["error"] = "failed", "finished without test metrics (test=false?)"
-    return Job(job_dir.name, overrides, state, status.get("error", ""), metrics)
+    if state == FINISHED and not metrics.get(SPLITS[split]):
+        why = "test=false?" if split == "test" else "no validation subset?"
+        state, status["error"] = "failed", f"finished without {split} metrics ({why})"
+    return Job(job_dir.name, overrides, state, status.get("error", ""), metrics, split)
 
 
 def planned_jobs(sweep_dir: Path) -> list[list[str]] | None:
@@ -69,13 +77,15 @@ def planned_jobs(sweep_dir: Path) -> list[list[str]] | None:
             for job in batch]
 
 
-def collect(sweep_dir: str | Path) -> list[Job]:
-    """All jobs of a multirun directory, in job order; raise if it holds none."""
+def collect(sweep_dir: str | Path, split: str = "test") -> list[Job]:
+    """All jobs of a multirun directory, in job order, scored on ``split``; raise if it holds none."""
+    if split not in SPLITS:
+        raise ValueError(f"split must be one of {list(SPLITS)}, got {split!r}")
     sweep_dir = Path(sweep_dir)
     if not sweep_dir.is_dir():
         raise FileNotFoundError(f"{sweep_dir}: no such directory (pass a multirun directory, "
                                 "e.g. outputs/train/multiruns/<time>_<sweep>_<pid>)")
-    jobs = [read_job(d) for d in sweep_dir.iterdir()
+    jobs = [read_job(d, split) for d in sweep_dir.iterdir()
             if (d / ".hydra" / "overrides.yaml").is_file()]
     planned = planned_jobs(sweep_dir)
     if planned:  # matched by overrides, whatever hydra.sweep.subdir names the directories

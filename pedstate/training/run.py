@@ -14,9 +14,10 @@ from hydra.utils import instantiate
 from omegaconf import DictConfig, OmegaConf
 
 from pedstate.data import PoseDataModule
-from pedstate.evaluation.protocol import after_training as evaluate_after_training
+from pedstate.evaluation.protocol import after_training as evaluate_after_training, score_features
 from pedstate.evaluation.status import recorded
 from pedstate.tracks.errors import InputError
+from pedstate.training.checkpoint import load_checkpoint
 from pedstate.training.module import MotionStateModule
 
 log = logging.getLogger(__name__)
@@ -92,8 +93,7 @@ def train(cfg: DictConfig, overrides: list[str] = ()) -> float | None:
     metrics = {"run_dir": str(out), "best_checkpoint": best, "epochs": trainer.current_epoch,
                # the last epoch's validation metrics, and the best value of the one checkpoints follow
                "val": {k[4:]: float(v) for k, v in trainer.callback_metrics.items() if k.startswith("val/")},
-               "best_val": {ckpt.monitor.removeprefix("val/"): float(ckpt.best_model_score)}
-               if ckpt and ckpt.monitor and ckpt.best_model_score is not None else {}}
+               "best_val": best_validation(ckpt, dm) if trainer.is_global_zero else {}}
     if cfg.test:
         trainer.test(module, datamodule=dm, ckpt_path=best or None, weights_only=True)
         metrics["test"] = module.last_metrics["test"]
@@ -109,6 +109,19 @@ def train(cfg: DictConfig, overrides: list[str] = ()) -> float | None:
     name = cfg.objective.removeprefix("val/")
     objective = metrics["best_val"].get(name, metrics["val"].get(name))
     return None if objective is None or math.isnan(objective) else float(objective)
+
+
+def best_validation(ckpt, dm) -> dict:
+    """Every validation metric of the best checkpoint (the callback keeps only the one it follows)."""
+    if not (ckpt and ckpt.best_model_path and dm.tracks.get("val")):
+        return {}
+    net, _, _ = load_checkpoint(ckpt.best_model_path)
+    scores = score_features(net, dm.tracks["val"], dm.eval_batch_size)
+    name = (ckpt.monitor or "").removeprefix("val/")
+    if name in scores and ckpt.best_model_score is not None and abs(scores[name] - float(ckpt.best_model_score)) > 1e-4:
+        log.warning("best checkpoint rescored on val: %s %.6f, during training %.6f",
+                    name, scores[name], float(ckpt.best_model_score))
+    return scores
 
 
 def log_hparams(loggers, cfg: DictConfig, metrics: dict) -> None:
