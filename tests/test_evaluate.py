@@ -156,6 +156,19 @@ def test_slices_partition_the_frames_and_match_frame_metrics(seed):
     assert HEIGHT_BINS[0] == 0 and HEIGHT_BINS[-1] == float("inf")
 
 
+@pytest.mark.parametrize("present", [0, 1])
+def test_one_class_leaves_the_other_class_metrics_undefined_not_zero(present):
+    rng = np.random.default_rng(present)
+    p, y = rng.random(50), np.full(50, present)
+    pred = TrackPrediction("v/1", np.arange(50), p, y, np.full(50, 100.0), np.zeros(50, np.int64))
+    m = evaluate_predictions([pred])["metrics"]
+    absent = ("standing_recall", "standing_f1") if present == 1 else ("recall", "f1")
+    assert set(m["undefined"]) == {*absent, "balanced_accuracy", "macro_f1"} and not set(m) & set(m["undefined"])
+    kept = "recall" if present == 1 else "standing_recall"
+    ref = frame_metrics(torch.tensor(p, dtype=torch.float32), torch.tensor(y))
+    assert m[kept] == pytest.approx(ref[kept]) and m["accuracy"] == pytest.approx(ref["accuracy"])
+
+
 # --- causal prediction --------------------------------------------------------------------------
 
 @pytest.mark.parametrize("rnn", ["gru", "lstm"])

@@ -45,9 +45,15 @@ def evaluate_checkpoint(cfg: DictConfig) -> float:
                "data": OmegaConf.to_container(data, resolve=True), "features": asdict(features), **result}
     (out / "metrics.json").write_text(json.dumps(metrics, indent=2))
     m, base, lat = result["metrics"], result["majority_baseline"], result["transition_latency_frames"]
-    log.info("%s: %d tracks, %d frames scored; balanced accuracy %.3f (majority baseline %.3f), accuracy %.3f, "
-             "AUROC %.3f, ECE %.3f, transition latency median %s frames", cfg.subset, result["tracks"],
-             int(m["frames"]), m["balanced_accuracy"], base["balanced_accuracy"], m["accuracy"],
-             m.get("auroc", float("nan")), result["ece"], lat.get("median", "n/a"))
+    log.info("%s: %d tracks, %d frames scored; balanced accuracy %s (majority baseline %.3f), accuracy %.3f, "
+             "walking recall %s, AUROC %s, ECE %.3f, transition latency median %s frames", cfg.subset, result["tracks"],
+             int(m["frames"]), _fmt(m, "balanced_accuracy"), base["balanced_accuracy"], m["accuracy"],
+             _fmt(m, "recall"), _fmt(m, "auroc"), result["ece"], lat.get("median", "n/a"))
+    if m.get("undefined"):
+        log.warning("only one class among the scored frames: %s undefined", ", ".join(m["undefined"]))
     log.info("metrics: %s", out / "metrics.json")
-    return float(m["balanced_accuracy"])
+    return float(m.get("balanced_accuracy", float("nan")))
+
+
+def _fmt(m: dict, key: str) -> str:
+    return f"{m[key]:.3f}" if key in m else "n/a"

@@ -136,8 +136,23 @@ def sliced_metrics(p: np.ndarray, y: np.ndarray, height: np.ndarray, occlusion: 
     return out
 
 
+# What needs frames of a class: without it these are undefined, not 0.
+NEEDS = {1: ("recall", "f1", "balanced_accuracy", "macro_f1"),
+         0: ("standing_recall", "standing_f1", "balanced_accuracy", "macro_f1")}
+
+
 def _metrics(p: np.ndarray, y: np.ndarray, threshold: float) -> dict:
-    return frame_metrics(torch.from_numpy(np.asarray(p, np.float32)), torch.from_numpy(np.asarray(y)), threshold)
+    """``frame_metrics``, less what a class missing from these frames leaves undefined (listed).
+
+    >>> m = _metrics(np.array([0.9, 0.2]), np.array([1, 1]), 0.5)
+    >>> m["accuracy"], m["undefined"]
+    (0.5, ['standing_recall', 'standing_f1', 'balanced_accuracy', 'macro_f1'])
+    """
+    m = frame_metrics(torch.from_numpy(np.asarray(p, np.float32)), torch.from_numpy(np.asarray(y)), threshold)
+    undefined = list(dict.fromkeys(k for c, keys in NEEDS.items() if not np.any(np.asarray(y) == c) for k in keys))
+    if not undefined:
+        return m
+    return {k: v for k, v in m.items() if k not in undefined} | {"undefined": undefined}
 
 
 def scored_frames(preds: list[TrackPrediction]) -> dict[str, np.ndarray]:
