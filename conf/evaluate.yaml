@@ -15,6 +15,9 @@ subset: test
 batch_size: 64
 # P(walking) at or above this counts as "walking".
 threshold: 0.5
+# Also score the states of two-threshold hysteresis (walking from p >= enter, standing from
+# p < leave, else unchanged): metrics, flicker and latency under "hysteresis" in metrics.json.
+hysteresis: null  # e.g. {enter: 0.7, leave: 0.3}
 plots: true
 # How many tracks the timeline figure shows (tracks with a walk/stand change first).
 timelines: 6

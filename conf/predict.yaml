@@ -14,6 +14,8 @@ max_gap: 0       # frames a linked track may miss and still continue
 max_age: 30      # the estimator drops a track unseen for more frames than this
 image_width: 1920  # the camera's image width in pixels (the box group reads position in the image)
 threshold: 0.5   # state = walking where p_walking >= threshold
+# or a state that does not flicker: walking from p_walking >= enter, standing from p_walking < leave
+hysteresis: null # e.g. {enter: 0.7, leave: 0.3} (replaces threshold for the state column)
 strict: false    # false: skip malformed detections, counted in the log; true: stop at the first
 
 hydra:

@@ -87,7 +87,10 @@ def stream_clip(estimator, tracks) -> list[np.ndarray]:
 
 def predict(cfg: DictConfig) -> int:
     from pedstate.online import OnlineEstimator
+    from pedstate.online.hysteresis import Hysteresis
     from pedstate.tracks.pose_sources import READERS
+
+    hysteresis = Hysteresis(**cfg.hysteresis) if cfg.get("hysteresis") else None
 
     clips = find_clips(Path(cfg.input), cfg.format)  # before the model: a wrong path fails at once
     est = OnlineEstimator.from_checkpoint(cfg.ckpt_path, cfg.backend, cfg.max_age, cfg.image_width)
@@ -103,8 +106,9 @@ def predict(cfg: DictConfig) -> int:
             tracks = [t for t in tracks if len(t)]
             probs = stream_clip(est, tracks) if tracks else []
             for t, p in zip(tracks, probs):
-                writer.writerows([clip, t.track_id, int(fr), f"{q:.6f}", "walking" if q >= cfg.threshold else "standing"]
-                                 for fr, q in zip(t.frames, p))
+                walking = hysteresis.track(p) if hysteresis else p >= cfg.threshold
+                writer.writerows([clip, t.track_id, int(fr), f"{q:.6f}", "walking" if w else "standing"]
+                                 for fr, q, w in zip(t.frames, p, walking))
                 n_rows += len(t)
             log.info("[%d/%d] %s (%s): %d tracks (%s), %d frames%s", k, len(clips), clip, fmt, len(tracks), how,
                      sum(len(t) for t in tracks), f"; skipped {skips}" if skips else "")

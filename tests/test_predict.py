@@ -120,6 +120,20 @@ def test_openpose_directory_is_one_linked_clip(ckpt, tmp_path, backend):
     np.testing.assert_allclose([float(r["p_walking"]) for r in rows], batch_p(ckpt, tr), atol=2e-6)
 
 
+def test_hysteresis_sets_the_state_column(ckpt, tmp_path):
+    from pedstate.online.hysteresis import Hysteresis
+
+    src = write_alphapose(tmp_path / "clip.json", people())
+    out = tmp_path / "preds.csv"
+    predict(config(ckpt, src, out, backend="numpy", hysteresis={"enter": 0.6, "leave": 0.4}))
+    _, rows = read_csv(out)
+    for tid in ("3", "8"):
+        mine = [r for r in rows if r["track"] == tid]
+        p = np.array([float(r["p_walking"]) for r in mine])
+        expected = Hysteresis(0.6, 0.4).track(p)
+        assert [r["state"] for r in mine] == ["walking" if w else "standing" for w in expected]
+
+
 def test_real_openpose_sample(ckpt, tmp_path):
     sample = SHARED / "JAAD_openpose_sample"
     if not sample.is_dir():

@@ -12,6 +12,7 @@ from omegaconf import DictConfig, OmegaConf
 
 from pedstate.evaluation.predict import predict_tracks
 from pedstate.evaluation.protocol import evaluate
+from pedstate.online.hysteresis import Hysteresis
 from pedstate.tracks.errors import InputError
 from pedstate.training.checkpoint import load_checkpoint
 
@@ -40,7 +41,9 @@ def evaluate_checkpoint(cfg: DictConfig) -> float:
                          f"choose from {sorted(subsets)}")
     tracks = subsets[cfg.subset]
     preds = predict_tracks(net, tracks, features, cfg.batch_size)
-    result = evaluate(preds, out, hp.get("majority_class", 1), cfg.threshold, cfg.plots, timelines=cfg.timelines)
+    hysteresis = Hysteresis(**cfg.hysteresis) if cfg.get("hysteresis") else None
+    result = evaluate(preds, out, hp.get("majority_class", 1), cfg.threshold, cfg.plots, timelines=cfg.timelines,
+                      hysteresis=hysteresis)
     metrics = {"checkpoint": str(Path(cfg.ckpt_path).resolve()), "subset": cfg.subset,
                "data": OmegaConf.to_container(data, resolve=True), "features": asdict(features), **result}
     (out / "metrics.json").write_text(json.dumps(metrics, indent=2))
@@ -49,6 +52,12 @@ def evaluate_checkpoint(cfg: DictConfig) -> float:
              "walking recall %s, AUROC %s, ECE %.3f, transition latency median %s frames", cfg.subset, result["tracks"],
              int(m["frames"]), _fmt(m, "balanced_accuracy"), base["balanced_accuracy"], m["accuracy"],
              _fmt(m, "recall"), _fmt(m, "auroc"), result["ece"], lat.get("median", "n/a"))
+    if hysteresis is not None:
+        h = result["hysteresis"]
+        log.info("with hysteresis (enter %.2f, leave %.2f): balanced accuracy %s, state changes per 100 frames "
+                 "%.2f (without: %.2f; truth %.2f)", h["enter"], h["leave"], _fmt(h["metrics"], "balanced_accuracy"),
+                 h["flicker"]["predicted_per_100"], result["flicker"]["predicted_per_100"],
+                 h["flicker"]["truth_per_100"])
     if m.get("undefined"):
         log.warning("only one class among the scored frames: %s undefined", ", ".join(m["undefined"]))
     log.info("metrics: %s", out / "metrics.json")

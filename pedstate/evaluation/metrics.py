@@ -9,10 +9,13 @@ Only scored frames (label 0 or 1) count; a prediction is "walking" at p >= thres
 
 from __future__ import annotations
 
+from dataclasses import replace
+
 import numpy as np
 import torch
 
 from pedstate.evaluation.predict import TrackPrediction
+from pedstate.online.hysteresis import Hysteresis
 from pedstate.metrics import frame_metrics
 from pedstate.metrics.frame_metrics import majority_baseline
 from pedstate.tracks.track import OCCLUSION
@@ -168,9 +171,20 @@ def scored_frames(preds: list[TrackPrediction]) -> dict[str, np.ndarray]:
             "occlusion": cat("occlusion")}
 
 
+def state_metrics(preds: list[TrackPrediction], hysteresis: Hysteresis) -> dict:
+    """Frame metrics, flicker and transition latency of the states ``hysteresis`` gives each track."""
+    states = [replace(pr, p_walking=hysteresis.track(pr.p_walking).astype(np.float64)) for pr in preds]
+    f = scored_frames(states)
+    m = _metrics(f["p"], f["y"], 0.5)
+    return {"enter": hysteresis.enter, "leave": hysteresis.leave,
+            "metrics": {k: v for k, v in m.items() if k not in ("auroc", "average_precision")},
+            "transition_latency_frames": transition_latency(states), "flicker": flicker(states)}
+
+
 def evaluate_predictions(preds: list[TrackPrediction], majority_class: int = 1, threshold: float = 0.5,
-                         bins: int = 10) -> dict:
-    """Every metric of the evaluation protocol, as one JSON-ready dict."""
+                         bins: int = 10, hysteresis: Hysteresis | None = None) -> dict:
+    """Every metric of the evaluation protocol, as one JSON-ready dict; with ``hysteresis``, also
+    those of its states (``state_metrics``)."""
     f = scored_frames(preds)
     if len(f["y"]) == 0:
         raise ValueError("no scored frame (label walking/standing) in the evaluated tracks")
@@ -186,4 +200,5 @@ def evaluate_predictions(preds: list[TrackPrediction], majority_class: int = 1, 
         "flicker": flicker(preds, threshold),
         "threshold": threshold,
     } | ({} if f["height"] is None else
-         {"slices": sliced_metrics(f["p"], f["y"], f["height"], f["occlusion"], threshold)})
+         {"slices": sliced_metrics(f["p"], f["y"], f["height"], f["occlusion"], threshold)}) \
+      | ({} if hysteresis is None else {"hysteresis": state_metrics(preds, hysteresis)})

@@ -46,9 +46,9 @@ def write_plots(preds: list[TrackPrediction], result: dict, plot_dir: Path, logg
 
 
 def evaluate(preds: list[TrackPrediction], out_dir: Path, majority_class: int = 1, threshold: float = 0.5,
-             plots: bool = True, loggers=(), step: int = 0, timelines: int = 6) -> dict:
+             plots: bool = True, loggers=(), step: int = 0, timelines: int = 6, hysteresis=None) -> dict:
     """Metrics of ``preds`` (JSON-ready), plots written under ``out_dir/plots``."""
-    result = evaluate_predictions(preds, majority_class, threshold)
+    result = evaluate_predictions(preds, majority_class, threshold, hysteresis=hysteresis)
     if plots:
         result["plots"] = write_plots(preds, result, Path(out_dir) / "plots", loggers, step, timelines)
     return result

@@ -1,0 +1,71 @@
+"""Hysteresis states (pedstate.online.hysteresis) against a frame-by-frame reference, and where
+they are used: predict's state column and evaluate's "hysteresis" metrics."""
+
+from __future__ import annotations
+
+import numpy as np
+import pytest
+
+from pedstate.evaluation.metrics import evaluate_predictions, flicker
+from pedstate.evaluation.predict import TrackPrediction
+from pedstate.online.hysteresis import Hysteresis
+
+
+def reference(p, enter, leave):
+    state, out = None, []
+    for q in p:
+        if state is None:
+            state = q >= (enter + leave) / 2
+        elif q >= enter:
+            state = True
+        elif q < leave:
+            state = False
+        out.append(state)
+    return np.array(out, bool)
+
+
+def wobbly(seed, T=200):
+    """A smooth walking probability with noise that crosses 0.5 often."""
+    rng = np.random.default_rng(seed)
+    base = 0.5 + 0.4 * np.sin(np.linspace(0, 3 * np.pi, T) + seed)
+    return np.clip(base + rng.normal(0, 0.2, T), 0, 1)
+
+
+CASES = [(0.5, 0.5), (0.7, 0.3), (0.6, 0.45), (1.0, 0.0), (0.9, 0.9)]
+
+
+@pytest.mark.parametrize("enter,leave", CASES)
+@pytest.mark.parametrize("seed", range(3))
+def test_track_and_step_equal_the_reference(enter, leave, seed):
+    p, h = wobbly(seed), Hysteresis(enter, leave)
+    ref = reference(p, enter, leave)
+    assert np.array_equal(h.track(p), ref)
+    state = None  # one step per frame, three tracks at once
+    streams = np.stack([p, p[::-1], wobbly(seed + 10)], 1)
+    for t, row in enumerate(streams):
+        state = h.step(state, row)
+        assert state[0] == ref[t]
+    assert np.array_equal(h.track(p[:1]), ref[:1]) and len(h.track(np.zeros(0))) == 0
+
+
+def test_equal_thresholds_are_the_plain_threshold():
+    p = wobbly(0)
+    assert np.array_equal(Hysteresis(0.5, 0.5).track(p), p >= 0.5)
+    with pytest.raises(ValueError, match="leave <= enter"):
+        Hysteresis(0.3, 0.7)
+
+
+def test_a_wider_band_flickers_less_on_noisy_probabilities():
+    rng = np.random.default_rng(0)
+    preds = [TrackPrediction(f"v/{i}", np.arange(200), wobbly(i), (rng.random(200) < 0.5).astype(np.int8),
+                             None, None) for i in range(5)]
+    plain = evaluate_predictions(preds)
+    banded = evaluate_predictions(preds, hysteresis=Hysteresis(0.75, 0.25))["hysteresis"]
+    assert banded["flicker"]["predicted_per_100"] < plain["flicker"]["predicted_per_100"] / 2
+    states = [TrackPrediction(pr.key, pr.frames, reference(pr.p_walking, 0.75, 0.25).astype(float), pr.labels,
+                              None, None) for pr in preds]
+    assert banded["flicker"] == flicker(states)
+    y = np.concatenate([pr.labels for pr in preds])
+    s = np.concatenate([st.p_walking for st in states]) == 1
+    assert banded["metrics"]["accuracy"] == pytest.approx(np.mean(s == (y == 1)))
+    assert "auroc" not in banded["metrics"] and banded["enter"] == 0.75
