@@ -15,9 +15,9 @@ import numpy as np
 import torch
 
 from pedstate.evaluation.predict import TrackPrediction
-from pedstate.online.hysteresis import Hysteresis
 from pedstate.metrics import frame_metrics
 from pedstate.metrics.frame_metrics import majority_baseline
+from pedstate.online.hysteresis import Hysteresis
 from pedstate.tracks.track import OCCLUSION
 
 HEIGHT_BINS = (0.0, 50.0, 100.0, 200.0, float("inf"))  # box height, pixels
