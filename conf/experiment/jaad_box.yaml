@@ -11,6 +11,9 @@
 #   + cosine lr                                                               0.823
 #   + cosine lr, lr 5e-4                                                      0.819
 #   + cosine lr, 80 epochs (chosen)                                           0.832
+# The supported form of that protocol (folds by sorted position, not video number):
+#   python -m pedstate.train -m sweep=cv experiment=jaad_box data.root=/path/to/JAAD
+# gives 0.844 +- 0.025 for this preset (5 folds, 7 min 44 s on one thread; each fold's best epoch).
 defaults:
   - jaad_paper
   - override /features: box
