@@ -107,6 +107,27 @@ def test_backends_agree_on_two_layers(rnn):
         np.testing.assert_allclose(st, outs[0][1], atol=1e-5)
 
 
+@needs_numba
+@pytest.mark.parametrize("rnn", ["gru", "lstm"])
+def test_fast_tiles_equal_the_whole_matrix_path(rnn, monkeypatch):
+    """The tiled layer pass (sgemm from compiled code, 64 rows a tile: 300 rows end in a partial tile)
+    against the whole-matrix np.matmul path that runs where NumPy's OpenBLAS is not found."""
+    from pedstate.online import fast_net
+
+    if fast_net._layer is None:
+        pytest.skip("NumPy's OpenBLAS sgemm not found: only the whole-matrix path exists here")
+    net = make_net(CONFIGS["pose_box"], rnn, num_layers=2, hidden_size=32)
+    rng = np.random.default_rng(1)
+    x = rng.normal(size=(300, sum(net.config.group_dims.values()))).astype(np.float32)
+    s = rng.normal(size=(300, 2 * 32 * (2 if rnn == "lstm" else 1))).astype(np.float32)
+    tiled = backend(net, "fast").step(x, s)
+    monkeypatch.setattr(fast_net, "_layer", None)
+    whole = backend(net, "fast").step(x, s)
+    for a, b in zip(tiled, whole):
+        np.testing.assert_allclose(a, b, atol=1e-6)
+    assert np.ptp(tiled[0]) > 1e-3  # outputs that differ row to row: a wrong tile offset would show
+
+
 def test_dict_api_and_expiry():
     cfg = CONFIGS["pose_box"]
     net = make_net(cfg)

@@ -200,7 +200,7 @@ class OnlineEstimator:
         if self.needs_pose:
             if keypoints is None:
                 raise ValueError(f"frame {frame}: groups {self.groups} need keypoints")
-            keypoints = np.asarray(keypoints, np.float32)
+            keypoints = np.ascontiguousarray(keypoints, np.float32)  # no copy for the usual C float32 array
             if keypoints.shape != (n, 17, 3):
                 raise ValueError(f"frame {frame}: keypoints must be (N, 17, 3) for N={n} ids, got {keypoints.shape}")
             if not (self.stream.jit and kernels.clean(keypoints, MAX_COORD)):  # compiled: no temporaries

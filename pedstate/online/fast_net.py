@@ -2,14 +2,21 @@
 
 Per step: the group embeddings as one BLAS product per diagonal block of the embedding matrix
 (BatchNorm folded in; the dense product is 4x the work) and a compiled bias+tanh pass, then per
-RNN layer two BLAS matmuls, input and hidden gates (the GRU's fused [x, h] matrix has two zero
-blocks, a third more work), and one compiled loop for sigmoid/tanh/blend that writes the new
-state straight into the caller's slot rows. Up to ``SMALL`` rows every matmul is a compiled loop:
-a BLAS call's overhead is most of the cost there. Buffers are preallocated.
+RNN layer one compiled pass over the rows, ``TILE`` at a time: the tile's input and hidden gate
+products (two sgemm calls into NumPy's own OpenBLAS, made from the compiled loop, so no Python
+runs between tiles; the GRU's fused [x, h] matrix has two zero blocks, a third more work), then
+the sigmoid/tanh/blend loop on the tile's gates while they are in cache, writing the new state
+straight into the caller's slot rows: ~20% faster than whole-matrix products then the gate loop
+(measured, 4096 rows, one thread). Where that sgemm symbol is not found the same steps run as
+whole-matrix ``np.matmul`` calls. Up to ``SMALL`` rows every matmul is a compiled loop: a BLAS
+call's overhead is most of the cost there. Buffers are preallocated.
 """
 
 from __future__ import annotations
 
+import ctypes
+import glob
+import os
 import time
 from pathlib import Path
 
@@ -18,6 +25,7 @@ import numpy as np
 from pedstate.online import kernels
 
 SMALL = 16  # up to this many rows, matmuls run in a compiled loop instead of a BLAS call
+TILE = 64  # rows per tile of the layer pass: 64 measured best of 16..512 (gates 2 x 48 KiB)
 INSTALL = "the fast backend needs numba: pip install 'pedstate[deploy]' (or numba), or use backend='numpy'"
 
 
@@ -50,10 +58,13 @@ class FastNet:
                 self.wh.append(np.ascontiguousarray(np.concatenate([W[din:, :2 * H], W[din:, 3 * H:]], 1)))
             self.b.append(b)
         self.head_w, self.head_b = w["head_w"][:, None].copy(), np.float32(w["head_b"].item())  # (H, 1)
+        G = (4 if self.lstm else 3) * H
+        self.tile = [np.zeros((TILE, G), np.float32), np.zeros((TILE, G), np.float32), np.zeros((TILE, H), np.float32)]
         self.capacity = 0
         self._grow(capacity)
-        t = time.perf_counter()  # numba compiles on the first call: now, not on the first frame
-        self.step(np.zeros((1, len(self.emb_w)), np.float32), np.zeros((1, self.state_size), np.float32))
+        t = time.perf_counter()  # numba compiles on first call: now (both paths), not on the first frames
+        for n in (1, SMALL + 1):
+            self.step(np.zeros((n, len(self.emb_w)), np.float32), np.zeros((n, self.state_size), np.float32))
         self.compile_s = time.perf_counter() - t  # later nets of this process reuse the compiled code
 
     @classmethod
@@ -66,7 +77,6 @@ class FastNet:
         H, G = self.hidden, (4 if self.lstm else 3) * self.hidden
         self.capacity = n
         self.e = np.zeros((n, len(self.emb_b)), np.float32)
-        self.e_t = np.zeros((len(self.emb_b), n), np.float32)
         self.h = [np.zeros((n, H), np.float32) for _ in range(self.layers)]
         self.out = [np.zeros((n, H), np.float32) for _ in range(self.layers)]
         self.gi, self.gh = np.zeros((n, G), np.float32), np.zeros((n, G), np.float32)
@@ -78,27 +88,29 @@ class FastNet:
         n, H, L = len(x), self.hidden, self.layers
         if n > self.capacity:
             self._grow(max(n, 2 * self.capacity))
-        gi, gh = self.gi[:n], self.gh[:n]
         if n <= SMALL:
             mm, inp = kernels.matmul, self.e[:n]
             mm(np.ascontiguousarray(x), self.emb_w, inp)
             kernels.bias_tanh(inp, self.emb_b)
-        else:  # BLAS reads x and writes e in any layout with one unit stride
-            mm, e_t = np.matmul, self.e_t[:, :n]
-            for (r0, r1), (c0, c1), w_t in self.blocks:  # e^T = W^T x^T, block by block
-                np.matmul(w_t, x.T[r0:r1], out=e_t[c0:c1])
-            kernels.bias_tanh_rows(e_t, self.emb_b)
-            inp = e_t.T
+        else:  # BLAS reads x in either order; e row-major: the layer's sgemm is ~10% faster untransposed
+            mm, inp = np.matmul, self.e[:n]
+            for (r0, r1), (c0, c1), w in self.blocks:  # block by block: the rest of W is zero
+                np.matmul(x[:, r0:r1], w, out=inp[:, c0:c1])
+            kernels.bias_tanh(inp, self.emb_b)
         kernels.start(state, slots, new)
         for l in range(L):
-            h, out = self.h[l][:n], self.out[l][:n]
-            kernels.gather(state, slots, l * H, h)
-            mm(inp, self.wi[l], gi)
-            mm(h, self.wh[l], gh)
-            if self.lstm:
-                kernels.lstm_cell(gi, gh, self.b[l], state, slots, l * H, (L + l) * H, out)
+            out, cols = self.out[l][:n], (l * H, (L + l) * H)  # h, and an LSTM's c, in the state rows
+            if n > SMALL and _layer is not None:
+                _layer(inp, self.wi[l], self.wh[l], self.b[l], state, slots, *cols, self.lstm, out, *self.tile)
             else:
-                kernels.gru_cell(gi, gh, self.b[l], h, state, slots, l * H, out)
+                h, gi, gh = self.h[l][:n], self.gi[:n], self.gh[:n]
+                kernels.gather(state, slots, cols[0], h)
+                mm(inp, self.wi[l], gi)
+                mm(h, self.wh[l], gh)
+                if self.lstm:
+                    kernels.lstm_cell(gi, gh, self.b[l], state, slots, *cols, out)
+                else:
+                    kernels.gru_cell(gi, gh, self.b[l], h, state, slots, cols[0], out)
             inp = out
         logit, p = self.logit[:n], np.empty(n, np.float32)
         mm(inp, self.head_w, logit)
@@ -115,7 +127,7 @@ class FastNet:
 
 
 def blocks(w: np.ndarray, most: int = 8) -> list:
-    """The embedding matrix's diagonal blocks ((row0, row1), (col0, col1), block^T): columns whose
+    """The embedding matrix's diagonal blocks ((row0, row1), (col0, col1), block): columns whose
     nonzero rows span the same range form a block; rows outside it are zero there, so the blocks'
     products are exactly the dense one. One dense block if there would be more than ``most``."""
     nz = w != 0
@@ -127,5 +139,48 @@ def blocks(w: np.ndarray, most: int = 8) -> list:
     out = []
     for c0, c1 in zip(cuts[:-1], cuts[1:]):
         r0, r1 = int(lo[c0:c1].min()), int(max(hi[c0:c1].max(), lo[c0:c1].min()))
-        out.append(((r0, r1), (c0, c1), np.ascontiguousarray(w[r0:r1, c0:c1].T)))
+        out.append(((r0, r1), (c0, c1), np.ascontiguousarray(w[r0:r1, c0:c1])))
     return out
+
+
+def _find_sgemm():
+    """``cblas_sgemm`` of the OpenBLAS that NumPy loaded (its thread setting included), typed for
+    ctypes so numba can call it, or None (another BLAS, or not found: the whole-matrix path)."""
+    i32, i64, f32, ptr = ctypes.c_int, ctypes.c_int64, ctypes.c_float, ctypes.c_void_p
+    for lib in glob.glob(os.path.join(os.path.dirname(np.__file__), "..", "numpy.libs", "*openblas*")):
+        so = ctypes.CDLL(lib)
+        for name, idx in (("scipy_cblas_sgemm64_", i64), ("cblas_sgemm64_", i64), ("cblas_sgemm", i32)):
+            if hasattr(so, name):
+                fn = getattr(so, name)
+                fn.argtypes = [i32, i32, i32, idx, idx, idx, f32, ptr, idx, ptr, idx, f32, ptr, idx]
+                fn.restype = None
+                return fn
+    return None
+
+
+_SGEMM = _find_sgemm() if kernels.AVAILABLE else None
+ROW_MAJOR, NO_TRANS = 101, 111  # the CBLAS enums
+ONE, ZERO = np.float32(1.0), np.float32(0.0)
+
+
+def _layer_py(a, w_i, w_h, b, state, slots, col, ccol, lstm, out, gi, gh, h):
+    """One RNN layer for rows ``slots``, TILE at a time: a (N, K) C-contiguous layer input (the
+    sgemm calls take raw pointers), gates into the tile buffers gi, gh (TILE, G), h (TILE, H);
+    the new h to out (N, H) and the state rows (h at ``col``, an LSTM's c at ``ccol``)."""
+    G, H, K = gi.shape[1], h.shape[1], a.shape[1]
+    for t0 in range(0, len(slots), TILE):
+        m = min(TILE, len(slots) - t0)
+        rows = slots[t0:t0 + m]
+        _SGEMM(ROW_MAJOR, NO_TRANS, NO_TRANS, m, G, K, ONE, a[t0:].ctypes.data, K, w_i.ctypes.data, G, ZERO,
+               gi.ctypes.data, G)
+        kernels.gather(state, rows, col, h[:m])
+        _SGEMM(ROW_MAJOR, NO_TRANS, NO_TRANS, m, G, H, ONE, h.ctypes.data, H, w_h.ctypes.data, G, ZERO,
+               gh.ctypes.data, G)
+        if lstm:
+            kernels.lstm_cell(gi[:m], gh[:m], b, state, rows, col, ccol, out[t0:t0 + m])
+        else:
+            kernels.gru_cell(gi[:m], gh[:m], b, h[:m], state, rows, col, out[t0:t0 + m])
+
+
+# Not cached on disk: the sgemm address is baked into the machine code and changes per process.
+_layer = kernels.numba.njit(_layer_py, **{**kernels.OPTIONS, "cache": False}) if _SGEMM is not None else None

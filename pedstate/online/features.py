@@ -52,7 +52,7 @@ class FeatureStream:
         self.prev = {k: np.zeros((0, d), np.float32) for k, d in (("dist", 12), ("ang", 16))}
         self.prev_ok = {k: np.zeros((0, d), bool) for k, d in (("dist", 12), ("ang", 16))}
         if jit:
-            self.prev_jit = np.zeros((pose_kernel.NPREV, 0))  # the kernel's layout of the history, NaN = none
+            self.prev_jit = np.zeros((0, pose_kernel.NPREV))  # the kernel's layout of the history, NaN = none
             ends = np.cumsum(list(self.dims.values()))
             starts = {g: int(e - d) for (g, d), e in zip(self.dims.items(), ends)}
             self.cols = np.array([starts.get("position", -1), starts.get("distance", -1), self.dyn_dist,
@@ -72,7 +72,7 @@ class FeatureStream:
         self.prev = {k: grow(a) for k, a in self.prev.items()}
         self.prev_ok = {k: grow(a) for k, a in self.prev_ok.items()}
         if self.jit:
-            self.prev_jit = np.concatenate([self.prev_jit, np.full((pose_kernel.NPREV, n - self.prev_jit.shape[1]), np.nan)], 1)
+            self.prev_jit = np.concatenate([self.prev_jit, np.full((n - len(self.prev_jit), pose_kernel.NPREV), np.nan)])
             self.out_t = np.zeros((len(self.out_t), n), np.float32)
         if self.box is not None:
             self.box.resize(n)

@@ -94,13 +94,13 @@ def wrap(a):
 
 @jit
 def clean(kp, most):
-    """Whether keypoints (N, 17, 3) need no repair: coordinates within +-most, confidences in [0, 1]
-    (NaN fails). ``guard_keypoints``'s first check in one pass, without its temporaries."""
+    """Whether keypoints (N, 17, 3) C-contiguous need no repair: coordinates within +-most, confidences
+    in [0, 1] (NaN fails). ``guard_keypoints``'s first check in one pass, without its temporaries; flat
+    and with ``&`` (no short-circuit branches), so the loop vectorises."""
+    a = kp.reshape(-1)
     bad = 0
-    for i in range(kp.shape[0]):
-        for j in range(kp.shape[1]):
-            x, y, c = kp[i, j, 0], kp[i, j, 1], kp[i, j, 2]
-            bad += not (abs(x) <= most and abs(y) <= most and c >= 0.0 and c <= 1.0)
+    for f in range(0, a.size, 3):
+        bad += not ((abs(a[f]) <= most) & (abs(a[f + 1]) <= most) & (a[f + 2] >= 0.0) & (a[f + 2] <= 1.0))
     return bad == 0
 
 
@@ -125,14 +125,6 @@ def bias_tanh(a, b):
 
 
 @jit
-def bias_tanh_rows(a, b):
-    """a = tanh(a + b[:, None]) in place, a (E, N) float32: the embeddings feature-major."""
-    for j in range(a.shape[0]):
-        for i in range(a.shape[1]):
-            a[j, i] = tanh32(a[j, i] + b[j])
-
-
-@jit
 def start(state, slots, new):
     """New tracks start from a zero state."""
     for i in range(len(slots)):
@@ -149,19 +141,22 @@ def gather(state, slots, col, h):
             h[i, j] = state[s, col + j]
 
 
+# The cells read and write whole rows through row views: indexing ``state[s, col + j]`` directly
+# costs a bounds wrap per element and keeps the loop half as fast.
 @jit
 def gru_cell(gi, gh, b, h, state, slots, col, out):
     """GRU update from gi = x W_i (r, z, n), gh = h W_h (r, z, n), b (4H: r, z, n_input, n_hidden)."""
     H = h.shape[1]
     for i in range(h.shape[0]):
-        s = slots[i]
+        a, c, hi, o = gi[i], gh[i], h[i], out[i]
         for j in range(H):
-            r = sigmoid32(gi[i, j] + gh[i, j] + b[j])
-            z = sigmoid32(gi[i, H + j] + gh[i, H + j] + b[H + j])
-            n = tanh32(gi[i, 2 * H + j] + b[2 * H + j] + r * (gh[i, 2 * H + j] + b[3 * H + j]))
-            v = n + z * (h[i, j] - n)
-            out[i, j] = v
-            state[s, col + j] = v
+            r = sigmoid32(a[j] + c[j] + b[j])
+            z = sigmoid32(a[H + j] + c[H + j] + b[H + j])
+            n = tanh32(a[2 * H + j] + b[2 * H + j] + r * (c[2 * H + j] + b[3 * H + j]))
+            o[j] = n + z * (hi[j] - n)
+        dst = state[slots[i], col:col + H]
+        for j in range(H):
+            dst[j] = o[j]
 
 
 @jit
@@ -169,17 +164,18 @@ def lstm_cell(gi, gh, b, state, slots, col, ccol, out):
     """LSTM update (gates i, f, g, o); c is read from and written to state[slot, ccol:ccol + H]."""
     H = out.shape[1]
     for i in range(out.shape[0]):
-        s = slots[i]
+        a, e, o = gi[i], gh[i], out[i]
+        cs, dst = state[slots[i], ccol:ccol + H], state[slots[i], col:col + H]
         for j in range(H):
-            ig = sigmoid32(gi[i, j] + gh[i, j] + b[j])
-            fg = sigmoid32(gi[i, H + j] + gh[i, H + j] + b[H + j])
-            gg = tanh32(gi[i, 2 * H + j] + gh[i, 2 * H + j] + b[2 * H + j])
-            og = sigmoid32(gi[i, 3 * H + j] + gh[i, 3 * H + j] + b[3 * H + j])
-            c = fg * state[s, ccol + j] + ig * gg
-            state[s, ccol + j] = c
-            v = og * tanh32(c)
-            out[i, j] = v
-            state[s, col + j] = v
+            ig = sigmoid32(a[j] + e[j] + b[j])
+            fg = sigmoid32(a[H + j] + e[H + j] + b[H + j])
+            gg = tanh32(a[2 * H + j] + e[2 * H + j] + b[2 * H + j])
+            og = sigmoid32(a[3 * H + j] + e[3 * H + j] + b[3 * H + j])
+            c = fg * cs[j] + ig * gg
+            cs[j] = c
+            o[j] = og * tanh32(c)
+        for j in range(H):
+            dst[j] = o[j]
 
 
 @jit

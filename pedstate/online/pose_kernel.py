@@ -6,8 +6,9 @@ feature is a loop along tracks that the compiler vectorises, the layout of ``fea
 matrix the network multiplies, which BLAS reads as it is. Computed in float64 from the float32
 keypoints; validity is compared in float32, as NumPy compares float32 confidences. A segment's
 sin/cos are its direction cosines (-dy / r, dx / r), exact, so only the dynamic angles need
-``atan2``. Each slot's previous observation (``prev``, NPREV rows x slots: 12 distances, then 16 raw
-angles, NaN where the feature was missing) is gathered per block, differenced, and written back.
+``atan2``. Each slot's previous observation (``prev``, slots x NPREV: 12 distances, then 16 raw
+angles, NaN where the feature was missing) is one contiguous row, so a track's history is two cache
+lines whatever its slot; it is gathered per block, differenced, and written back.
 """
 
 from __future__ import annotations
@@ -20,7 +21,7 @@ from pedstate.features.pose import CROSS, HIP_FLOOR, LIMB_JOINTS, MIN_HEIGHT, PA
 from pedstate.online.kernels import atan2, jit, wrap
 from pedstate.tracks.keypoints import J
 
-CHUNK = 32  # the block's rows stay in L1
+CHUNK = 64  # tracks per block: its scratch rows stay in L1/L2 (32, 64, 128 measured; 64 best)
 NPREV = 28
 LIMB = np.array(LIMB_JOINTS)
 PAIR = np.array(PAIRS)
@@ -32,7 +33,7 @@ LS, RS, LH, RH = J["l_shoulder"], J["r_shoulder"], J["l_hip"], J["r_hip"]
 @jit
 def step(kp, box, slots, new, thr, prev, cols, F):
     """kp (N, 17, 3) float32, box (N, d_box) float32 (the box group, computed outside), slots (N,),
-    new (N,) bool, thr float32, prev (NPREV, slots) float64 read and updated in place;
+    new (N,) bool, thr float32, prev (slots, NPREV) float64 read and updated in place;
     cols = [c_pos, c_dist, dynamic distance 0|1, c_ang, c_dyn, c_box, D], -1 for an absent group.
     Writes the features, transposed, to F[:, :N] (F: (D, >= N) float32)."""
     c_pos, c_dist, dyn, c_ang, c_dyn, c_box = cols[0], cols[1], cols[2] > 0, cols[3], cols[4], cols[5]
@@ -42,9 +43,9 @@ def step(kp, box, slots, new, thr, prev, cols, F):
     DX, DY, SN, CS = np.empty((16, CHUNK)), np.empty((16, CHUNK)), np.empty((16, CHUNK)), np.empty((16, CHUNK))
     OK, ANG, OKD, P = np.empty((16, CHUNK)), np.empty((16, CHUNK)), np.empty((4, CHUNK)), np.empty((NPREV, CHUNK))
     S = np.empty((4, CHUNK))  # the helpers' scratch rows, allocated once
+    Fc = np.empty((F.shape[0], CHUNK), np.float32)  # a block's features, contiguous; copied to F once
     for c0 in range(0, len(slots), CHUNK):
         m = min(CHUNK, len(slots) - c0)
-        Fc = F[:, c0:c0 + m]
         if pose:
             for t in range(m):
                 for j in range(17):
@@ -72,20 +73,19 @@ def step(kp, box, slots, new, thr, prev, cols, F):
                 for t in range(m):
                     ANG[8 + k, t] = wrap(ANG[k, t] - ANG[k + 4, t]) * OK[8 + k, t]
         if dyn or c_dyn >= 0:
-            for k in range(NPREV):  # each slot's previous frame; a new track has none
-                for t in range(m):
-                    P[k, t] = prev[k, slots[c0 + t]]
-            for t in range(m):
-                if new[c0 + t]:
-                    P[:, t] = np.nan
+            for t in range(m):  # each slot's previous frame (one contiguous row); a new track has none
+                row = prev[slots[c0 + t]]
+                fresh = new[c0 + t]
+                for k in range(NPREV):
+                    P[k, t] = np.nan if fresh else row[k]
         if dyn:
             for k in range(12):
                 for t in range(m):
                     d = Fc[c_dist + k, t] - P[k, t]
                     Fc[c_dist + 12 + k, t] = d if OKD[k % 4, t] > 0.0 and d == d else 0.0  # d is NaN: no previous
-            for k in range(12):  # this frame becomes the previous one
+            for k in range(12):  # this frame becomes the previous one (P, then prev below)
                 for t in range(m):
-                    prev[k, slots[c0 + t]] = Fc[c_dist + k, t] if OKD[k % 4, t] > 0.0 else np.nan
+                    P[k, t] = Fc[c_dist + k, t] if OKD[k % 4, t] > 0.0 else np.nan
         if c_dyn >= 0:
             for r in range(16):
                 for t in range(m):
@@ -93,11 +93,17 @@ def step(kp, box, slots, new, thr, prev, cols, F):
                     Fc[c_dyn + r, t] = d if OK[r, t] > 0.0 and d == d else 0.0
             for r in range(16):
                 for t in range(m):
-                    prev[12 + r, slots[c0 + t]] = ANG[r, t] if OK[r, t] > 0.0 else np.nan
+                    P[12 + r, t] = ANG[r, t] if OK[r, t] > 0.0 else np.nan
+        if dyn or c_dyn >= 0:  # one row per slot, from P's column (staged above: per-element selects here were slow)
+            for t in range(m):
+                row = prev[slots[c0 + t]]
+                for k in range(NPREV):
+                    row[k] = P[k, t]
         if c_box >= 0:
             for k in range(box.shape[1]):
                 for t in range(m):
                     Fc[c_box + k, t] = box[c0 + t, k]
+        F[:, c0:c0 + m] = Fc[:, :m]
 
 
 # Each loop below stores to one row: with more, LLVM's alias checks give up and the loop stays scalar.
