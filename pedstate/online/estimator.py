@@ -1,7 +1,8 @@
 """The streaming estimator: per-track state for many pedestrians, one frame per call.
 
-A track is a slot in preallocated arrays (recurrent state, feature history), so a frame of N
-pedestrians is one slot lookup, one feature pass and one network step, whatever N is.
+A track is a slot in preallocated arrays (recurrent state, feature history; ``slots.SlotTable``
+keeps which), so a frame of N pedestrians is one slot lookup, one feature pass and one network
+step, whatever N is.
 
 Missing frames: a track absent from a call has no step that frame; its state and feature
 history wait unchanged, and its next step differences against its last observed frame. That is
@@ -21,6 +22,7 @@ from pedstate.features import FeatureConfig
 from pedstate.features.groups import POSE_GROUPS
 from pedstate.online import kernels
 from pedstate.online.features import FeatureStream
+from pedstate.online.slots import SlotTable
 from pedstate.tracks.errors import InputError
 from pedstate.tracks.track import MAX_COORD, guard_keypoints
 
@@ -58,8 +60,7 @@ class OnlineEstimator:
 
     def __init__(self, net, features: FeatureConfig, groups: list[str] | None = None, max_age: int = 30,
                  capacity: int = 64, image_width: float = 1920.0):
-        if max_age < 0:
-            raise ValueError(f"max_age must be >= 0, got {max_age}")
+        self.slots = SlotTable(max_age, capacity)
         self.net, self.cfg, self.max_age = net, features, max_age
         self.groups = list(groups or features.groups)
         self.stream = FeatureStream(features, 0, self.groups, jit=getattr(net, "jit", False), image_width=image_width)
@@ -68,12 +69,6 @@ class OnlineEstimator:
         self.needs_box = "box" in self.groups
         self.capacity, self.frame = 0, None
         self.state = np.zeros((0, net.state_size), np.float32)
-        self.last_seen = np.zeros(0, np.int64)
-        self._free = np.zeros(0, np.int64)  # free slots, taken from the end
-        self._ids = np.zeros(0, np.int64)  # known track ids, sorted, and their slots
-        self._slots = np.zeros(0, np.int64)
-        self._next_expiry = 0  # no track can be stale before this frame
-        self._last_ids = self._last_slots = None  # the previous call's ids and their slots
         self._grow(capacity)
 
     @classmethod
@@ -123,27 +118,23 @@ class OnlineEstimator:
         return cls(net, FeatureConfig(**meta["features"]), meta["groups"], max_age, image_width=image_width)
 
     def _grow(self, n: int) -> None:
+        """Arrays for ``n`` slots (the slot table grows first, when new tracks need it)."""
         old = self.capacity
         if n <= old:
             return
         self.stream.resize(n)
         self.state = np.concatenate([self.state, np.zeros((n - old, self.state.shape[1]), np.float32)])
-        self.last_seen = np.concatenate([self.last_seen, np.zeros(n - old, np.int64)])
-        self._mark = np.zeros(n, np.int64)  # scratch for the repeated-id check
-        self._free = np.concatenate([np.arange(n - 1, old - 1, -1), self._free])
         self.capacity = n
 
     def reset(self) -> None:
         """Forget every track (e.g. between clips); capacity and buffers are kept."""
-        self._ids, self._slots = self._ids[:0], self._slots[:0]
-        self._free = np.arange(self.capacity - 1, -1, -1)
-        self.frame, self._next_expiry = None, 0
-        self._last_ids = self._last_slots = None
+        self.slots.reset()
+        self.frame = None
 
     @property
     def tracks(self) -> np.ndarray:
         """Ids of the tracks currently held."""
-        return self._ids.copy()
+        return self.slots.ids.copy()
 
     def update_arrays(self, frame: int, ids, keypoints: np.ndarray | None = None,
                       boxes: np.ndarray | None = None, ego: np.ndarray | None = None) -> np.ndarray:
@@ -154,17 +145,9 @@ class OnlineEstimator:
         ids = np.asarray(ids)
         n = len(ids)
         keypoints, boxes = self._check(frame, ids, keypoints, boxes)
-        same = self._same_ids(frame, ids)  # before expiry moves slots
-        self._expire(frame)  # first: a stale id that comes back is a new track
-        if same:  # a tracker's common case: last call's ids, unique and in order, none of them stale
-            slots, found = self._last_slots, np.ones(n, bool)
-        else:
-            slots, found = self._find(ids)
-            if n > 1 and self._repeated(ids, slots, found):
-                raise ValueError(f"frame {frame}: a track id appears twice")
+        slots, new = self.slots.assign(frame, ids)
         self.frame = frame
-        new = ~found
-        self._allocate(ids, slots, new)
+        self._grow(self.slots.capacity)
         if n == 0:
             return np.zeros(0, np.float32)
         x = self.stream.step(keypoints, boxes, new, slots, ego)
@@ -175,8 +158,7 @@ class OnlineEstimator:
             state[new] = 0.0
             p, state = self.net.step(x, state)
             self.state[slots] = state
-        self.last_seen[slots] = frame
-        self._last_ids, self._last_slots, self._last_frame = ids.copy(), slots, frame
+        self.slots.seen(frame, ids, slots)
         return p
 
     def update(self, frame: int, poses: dict, boxes: dict | None = None) -> dict:
@@ -215,50 +197,3 @@ class OnlineEstimator:
                 bad = ids[~(np.abs(boxes) <= MAX_COORD).all(axis=1)]
                 raise ValueError(f"frame {frame}: non-finite or out-of-range boxes for tracks {bad.tolist()}")
         return keypoints, boxes
-
-    def _expire(self, frame: int) -> None:
-        if frame < self._next_expiry:  # no held track can be stale yet
-            return
-        stale = frame - self.last_seen[self._slots] > self.max_age
-        if stale.any():
-            self._free = np.concatenate([self._free, self._slots[stale]])
-            self._ids, self._slots = self._ids[~stale], self._slots[~stale]
-        # A lower bound: tracks seen from now on only raise the oldest last_seen.
-        self._next_expiry = (self.last_seen[self._slots].min() if len(self._slots) else frame) + self.max_age + 1
-
-    def _same_ids(self, frame: int, ids: np.ndarray) -> bool:
-        """The previous call's ids again, seen at most ``max_age`` frames ago (so none has expired)."""
-        last = self._last_ids
-        return (last is not None and frame - self._last_frame <= self.max_age and len(last) == len(ids)
-                and last.dtype == ids.dtype and np.array_equal(last, ids))
-
-    def _find(self, ids: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
-        """Slots of the known ids (-1 for the others) and which are known."""
-        if not len(self._ids):
-            return np.full(len(ids), -1), np.zeros(len(ids), bool)
-        pos = np.minimum(np.searchsorted(self._ids, ids), len(self._ids) - 1)
-        found = self._ids[pos] == ids
-        return np.where(found, self._slots[pos], -1), found
-
-    def _repeated(self, ids: np.ndarray, slots: np.ndarray, found: np.ndarray) -> bool:
-        """Whether an id appears twice, without sorting them all: known ids repeat iff their slots do."""
-        known = slots[found]
-        order = np.arange(len(known))
-        self._mark[known] = order  # a repeated slot keeps only its last position
-        new_ids = ids[~found]
-        return bool((self._mark[known] != order).any()) or len(np.unique(new_ids)) != len(new_ids)
-
-    def _allocate(self, ids: np.ndarray, slots: np.ndarray, new: np.ndarray) -> None:
-        """Slots for the new ids, written into ``slots``."""
-        k = int(new.sum())
-        if not k:
-            return
-        if not len(self._ids):
-            self._ids = self._ids[:0].astype(ids.dtype)  # ints or strings, as the caller's ids are
-        if k > len(self._free):
-            self._grow(max(2 * self.capacity, self.capacity + k))
-        slots[new] = self._free[-k:][::-1]
-        self._free = self._free[:-k]
-        ids_all = np.concatenate([self._ids, ids[new]])
-        order = np.argsort(ids_all, kind="stable")
-        self._ids, self._slots = ids_all[order], np.concatenate([self._slots, slots[new]])[order]
