@@ -69,3 +69,39 @@ def test_a_wider_band_flickers_less_on_noisy_probabilities():
     s = np.concatenate([st.p_walking for st in states]) == 1
     assert banded["metrics"]["accuracy"] == pytest.approx(np.mean(s == (y == 1)))
     assert "auroc" not in banded["metrics"] and banded["enter"] == 0.75
+
+
+def test_the_estimator_keeps_each_tracks_hysteresis_state_across_births_and_gaps():
+    from pedstate.online import OnlineEstimator
+    from pedstate.online.numpy_net import NumpyNet
+    from pedstate.online.step import fold_weights
+    from tests.checkpoints import CONFIGS, make_net
+    from tests.conftest import make_track
+
+    cfg = CONFIGS["pose_box"]
+    net = make_net(cfg)
+    tracks = {1: make_track(30, walking=True, seed=1), 2: make_track(30, walking=False, seed=2)}
+    present = {1: range(30), 2: [f for f in range(8, 30) if f not in (15, 16)]}  # born late, a gap
+
+    def stream(band):
+        est = OnlineEstimator(NumpyNet(fold_weights(net), net.config.rnn), cfg, max_age=3, hysteresis=band)
+        seen = {k: ([], []) for k in tracks}
+        for f in range(30):
+            ids = [k for k in tracks if f in present[k]]
+            p = est.update_arrays(f, np.array(ids), np.stack([tracks[k].keypoints[f] for k in ids]),
+                                  np.stack([tracks[k].boxes[f] for k in ids]))
+            for k, q, w in zip(ids, p, est.walking(ids)):
+                seen[k][0].append(q), seen[k][1].append(w)
+        return est, seen
+
+    _, plain = stream(Hysteresis())
+    p = np.concatenate([q for q, _ in plain.values()])  # an untrained net: p in a narrow range
+    band = Hysteresis(float(np.quantile(p, 0.7)), float(np.quantile(p, 0.3)))
+    est, seen = stream(band)
+    for k, (q, w) in seen.items():
+        assert np.array_equal(q, plain[k][0]) and np.array_equal(w, band.track(np.array(q))), k
+    assert any(len(set(w)) == 2 for _, w in seen.values()), "the test should see a state change"
+    with pytest.raises(KeyError, match="not held"):
+        est.walking([5])
+    with pytest.raises(ValueError, match="hysteresis=Hysteresis"):
+        OnlineEstimator(NumpyNet(fold_weights(net), net.config.rnn), cfg).walking([1])

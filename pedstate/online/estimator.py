@@ -22,6 +22,7 @@ from pedstate.features import FeatureConfig
 from pedstate.features.groups import POSE_GROUPS
 from pedstate.online import kernels
 from pedstate.online.features import FeatureStream
+from pedstate.online.hysteresis import Hysteresis
 from pedstate.online.slots import SlotTable
 from pedstate.tracks.errors import InputError
 from pedstate.tracks.track import MAX_COORD, guard_keypoints
@@ -45,6 +46,7 @@ class OnlineEstimator:
         groups: the network's group order (its input columns); defaults to ``features.groups``.
         max_age: frames a track may go unseen before it is dropped.
         image_width: the camera image's width in pixels (the box group reads position in the image).
+        hysteresis: a ``Hysteresis``: keep each track's debounced state, read with ``walking(ids)``.
 
     Example:
         >>> import torch
@@ -59,8 +61,9 @@ class OnlineEstimator:
     """
 
     def __init__(self, net, features: FeatureConfig, groups: list[str] | None = None, max_age: int = 30,
-                 capacity: int = 64, image_width: float = 1920.0):
+                 capacity: int = 64, image_width: float = 1920.0, hysteresis: Hysteresis | None = None):
         self.slots = SlotTable(max_age, capacity)
+        self.hysteresis = hysteresis
         self.net, self.cfg, self.max_age = net, features, max_age
         self.groups = list(groups or features.groups)
         self.stream = FeatureStream(features, 0, self.groups, jit=getattr(net, "jit", False), image_width=image_width)
@@ -69,17 +72,18 @@ class OnlineEstimator:
         self.needs_box = "box" in self.groups
         self.capacity, self.frame = 0, None
         self.state = np.zeros((0, net.state_size), np.float32)
+        self._walking = np.zeros(0, bool)  # each slot's debounced state
         self._grow(capacity)
 
     @classmethod
     def from_checkpoint(cls, path: str | Path, backend: str = "auto", max_age: int = 30,
-                        image_width: float = 1920.0) -> OnlineEstimator:
+                        image_width: float = 1920.0, hysteresis: Hysteresis | None = None) -> OnlineEstimator:
         """From a training checkpoint (``.ckpt``), or an exported ``.onnx`` (see ``from_export``).
 
         ``backend``: one of ``BACKENDS``, or ``auto`` (``default_backend()``)."""
         backend = default_backend() if backend == "auto" else backend
         if Path(path).suffix == ".onnx":
-            return cls.from_export(path, backend, max_age, image_width)
+            return cls.from_export(path, backend, max_age, image_width, hysteresis)
         from pedstate.online import step
         from pedstate.online.fast_net import FastNet
         from pedstate.online.numpy_net import NumpyNet
@@ -92,11 +96,12 @@ class OnlineEstimator:
                 "fast": lambda: FastNet(step.fold_weights(net), net.config.rnn)}
         if backend not in make:
             raise ValueError(f"backend must be one of {BACKENDS}, got {backend!r}")
-        return cls(make[backend](), cfg, list(net.config.group_dims), max_age, image_width=image_width)
+        return cls(make[backend](), cfg, list(net.config.group_dims), max_age, image_width=image_width,
+                   hysteresis=hysteresis)
 
     @classmethod
     def from_export(cls, path: str | Path, backend: str = "onnx", max_age: int = 30,
-                    image_width: float = 1920.0) -> OnlineEstimator:
+                    image_width: float = 1920.0, hysteresis: Hysteresis | None = None) -> OnlineEstimator:
         """From ``pedstate.export`` output: model.onnx with model.json (and model.npz for numpy/fast); no torch."""
         from pedstate.online.fast_net import FastNet
         from pedstate.online.numpy_net import NumpyNet
@@ -115,7 +120,8 @@ class OnlineEstimator:
             net = load(path.parent / meta["numpy_weights"])
         else:
             raise ValueError(f"an export runs on backend 'onnx', 'fast', 'numpy' or 'auto', got {backend!r}")
-        return cls(net, FeatureConfig(**meta["features"]), meta["groups"], max_age, image_width=image_width)
+        return cls(net, FeatureConfig(**meta["features"]), meta["groups"], max_age, image_width=image_width,
+                   hysteresis=hysteresis)
 
     def _grow(self, n: int) -> None:
         """Arrays for ``n`` slots (the slot table grows first, when new tracks need it)."""
@@ -124,6 +130,7 @@ class OnlineEstimator:
             return
         self.stream.resize(n)
         self.state = np.concatenate([self.state, np.zeros((n - old, self.state.shape[1]), np.float32)])
+        self._walking = np.concatenate([self._walking, np.zeros(n - old, bool)])
         self.capacity = n
 
     def reset(self) -> None:
@@ -158,8 +165,22 @@ class OnlineEstimator:
             state[new] = 0.0
             p, state = self.net.step(x, state)
             self.state[slots] = state
+        if self.hysteresis is not None:
+            walking = self.hysteresis.step(self._walking[slots], p)
+            walking[new] = p[new] >= self.hysteresis.start  # a new track has no state to keep
+            self._walking[slots] = walking
         self.slots.seen(frame, ids, slots)
         return p
+
+    def walking(self, ids) -> np.ndarray:
+        """The debounced states (``hysteresis``) of tracks held now, after their last step: (N,) bool."""
+        if self.hysteresis is None:
+            raise ValueError("walking() needs the estimator built with hysteresis=Hysteresis(enter, leave)")
+        ids = np.asarray(ids)
+        slots, found = self.slots.find(ids)
+        if not found.all():
+            raise KeyError(f"not held (never seen, or dropped after max_age frames): {ids[~found][:5].tolist()}")
+        return self._walking[slots]
 
     def update(self, frame: int, poses: dict, boxes: dict | None = None) -> dict:
         """One frame as dicts: poses {track_id: keypoints (17, 3)}, boxes {track_id: xyxy} -> {track_id: p}.

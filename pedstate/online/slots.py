@@ -61,7 +61,7 @@ class SlotTable:
         self._expire(frame)  # first: a stale id that comes back is a new track
         if same:  # a tracker's common case: last call's ids, unique and in order, none of them stale
             return self._last[1], np.zeros(len(ids), bool)
-        slots, found = self._find(ids)
+        slots, found = self.find(ids)
         if len(ids) > 1 and self._repeated(ids, slots, found):
             raise ValueError(f"frame {frame}: a track id appears twice")
         new = ~found
@@ -91,7 +91,7 @@ class SlotTable:
         return (frame - last_frame <= self.max_age and len(last) == len(ids)
                 and last.dtype == ids.dtype and np.array_equal(last, ids))
 
-    def _find(self, ids: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
+    def find(self, ids: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
         """Slots of the known ids (-1 for the others) and which are known."""
         if not len(self._ids):
             return np.full(len(ids), -1), np.zeros(len(ids), bool)
