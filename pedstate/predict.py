@@ -71,18 +71,21 @@ def clip_tracks(detections, clip: str, min_iou: float, max_gap: int):
     return tracks, "input track ids"
 
 
-def stream_clip(estimator, tracks) -> list[np.ndarray]:
-    """p_walking for every frame of every track, by feeding the clip frame by frame."""
+def stream_clip(estimator, tracks) -> tuple[list[np.ndarray], list[np.ndarray]]:
+    """p_walking and the state (walking, bool) for every frame of every track, by feeding the clip
+    frame by frame to an estimator built with ``hysteresis`` (the states it keeps per track)."""
     estimator.reset()
     frames = np.concatenate([t.frames for t in tracks])
     owner = np.concatenate([np.full(len(t), i) for i, t in enumerate(tracks)])
     kp, boxes = np.concatenate([t.keypoints for t in tracks]), np.concatenate([t.boxes for t in tracks])
     order = np.argsort(frames, kind="stable")
-    p = np.empty(len(frames), np.float32)
+    p, walking = np.empty(len(frames), np.float32), np.empty(len(frames), bool)
     cuts = np.flatnonzero(np.diff(frames[order])) + 1
     for rows in np.split(order, cuts):
         p[rows] = estimator.update_arrays(int(frames[rows[0]]), owner[rows], kp[rows], boxes[rows])
-    return np.split(p, np.cumsum([len(t) for t in tracks])[:-1])
+        walking[rows] = estimator.walking(owner[rows])
+    ends = np.cumsum([len(t) for t in tracks])[:-1]
+    return np.split(p, ends), np.split(walking, ends)
 
 
 def predict(cfg: DictConfig) -> int:
@@ -90,10 +93,10 @@ def predict(cfg: DictConfig) -> int:
     from pedstate.online.hysteresis import Hysteresis
     from pedstate.tracks.pose_sources import READERS
 
-    hysteresis = Hysteresis(**cfg.hysteresis) if cfg.get("hysteresis") else None
-
+    # the plain threshold is a band of width 0
+    hysteresis = Hysteresis(**cfg.hysteresis) if cfg.get("hysteresis") else Hysteresis(cfg.threshold, cfg.threshold)
     clips = find_clips(Path(cfg.input), cfg.format)  # before the model: a wrong path fails at once
-    est = OnlineEstimator.from_checkpoint(cfg.ckpt_path, cfg.backend, cfg.max_age, cfg.image_width)
+    est = OnlineEstimator.from_checkpoint(cfg.ckpt_path, cfg.backend, cfg.max_age, cfg.image_width, hysteresis)
     out = Path(cfg.output)
     out.parent.mkdir(parents=True, exist_ok=True)
     n_rows = 0
@@ -104,9 +107,8 @@ def predict(cfg: DictConfig) -> int:
             skips = None if cfg.strict else {}
             tracks, how = clip_tracks(READERS[fmt](path, skips), clip, cfg.min_iou, cfg.max_gap)
             tracks = [t for t in tracks if len(t)]
-            probs = stream_clip(est, tracks) if tracks else []
-            for t, p in zip(tracks, probs):
-                walking = hysteresis.track(p) if hysteresis else p >= cfg.threshold
+            probs, states = stream_clip(est, tracks) if tracks else ([], [])
+            for t, p, walking in zip(tracks, probs, states):
                 writer.writerows([clip, t.track_id, int(fr), f"{q:.6f}", "walking" if w else "standing"]
                                  for fr, q, w in zip(t.frames, p, walking))
                 n_rows += len(t)
