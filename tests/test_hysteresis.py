@@ -45,6 +45,9 @@ def test_track_and_step_equal_the_reference(enter, leave, seed):
     for t, row in enumerate(streams):
         state = h.step(state, row)
         assert state[0] == ref[t]
+        # a track that starts now takes the start rule, the others keep their state
+        fresh = h.step(state, row, new=np.array([True, False, False]))
+        assert fresh[0] == reference(row[:1], enter, leave)[0] and np.array_equal(fresh[1:], h.step(state, row)[1:])
     assert np.array_equal(h.track(p[:1]), ref[:1]) and len(h.track(np.zeros(0))) == 0
 
 

@@ -64,7 +64,7 @@ class OnlineEstimator:
                  capacity: int = 64, image_width: float = 1920.0, hysteresis: Hysteresis | None = None):
         self.slots = SlotTable(max_age, capacity)
         self.hysteresis = hysteresis
-        self.net, self.cfg, self.max_age = net, features, max_age
+        self.net, self.cfg = net, features
         self.groups = list(groups or features.groups)
         self.stream = FeatureStream(features, 0, self.groups, jit=getattr(net, "jit", False), image_width=image_width)
         self._in_place = hasattr(net, "step_slots")  # updates the slot rows itself: no gather/scatter here
@@ -139,6 +139,11 @@ class OnlineEstimator:
         self.frame = None
 
     @property
+    def max_age(self) -> int:
+        """Frames a track may go unseen before it is dropped."""
+        return self.slots.max_age
+
+    @property
     def tracks(self) -> np.ndarray:
         """Ids of the tracks currently held."""
         return self.slots.ids.copy()
@@ -166,9 +171,7 @@ class OnlineEstimator:
             p, state = self.net.step(x, state)
             self.state[slots] = state
         if self.hysteresis is not None:
-            walking = self.hysteresis.step(self._walking[slots], p)
-            walking[new] = p[new] >= self.hysteresis.start  # a new track has no state to keep
-            self._walking[slots] = walking
+            self._walking[slots] = self.hysteresis.step(self._walking[slots], p, new)
         self.slots.seen(frame, ids, slots)
         return p
 

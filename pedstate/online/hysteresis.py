@@ -23,6 +23,8 @@ class Hysteresis:
         [0, 0, 1, 1, 1, 0, 0]
         >>> h.step(np.array([True, False]), np.array([0.4, 0.4])).tolist()  # many tracks, one frame
         [True, False]
+        >>> h.step(np.array([True, True]), np.array([0.4, 0.4]), new=np.array([False, True])).tolist()
+        [True, False]
     """
 
     enter: float = 0.5
@@ -36,12 +38,14 @@ class Hysteresis:
     def start(self) -> float:
         return 0.5 * (self.enter + self.leave)
 
-    def step(self, walking: np.ndarray | None, p: np.ndarray) -> np.ndarray:
-        """States after one frame: ``walking`` (N,) bool the states before (None: new tracks), p (N,)."""
+    def step(self, walking: np.ndarray | None, p: np.ndarray, new: np.ndarray | None = None) -> np.ndarray:
+        """States after one frame: ``walking`` (N,) bool the states before (None: all tracks new),
+        p (N,), ``new`` (N,) bool the tracks that start now (they have no state to keep)."""
         p = np.asarray(p)
         if walking is None:
             return p >= self.start
-        return np.where(p >= self.enter, True, np.where(p < self.leave, False, walking))
+        kept = walking if new is None else np.where(new, p >= self.start, walking)
+        return np.where(p >= self.enter, True, np.where(p < self.leave, False, kept))
 
     def track(self, p: np.ndarray) -> np.ndarray:
         """(T,) walking probabilities of one track -> (T,) bool walking, vectorised."""
