@@ -91,7 +91,7 @@ def train(cfg: DictConfig, overrides: list[str] = ()) -> float | None:
     ckpt = trainer.checkpoint_callback
     best = ckpt.best_model_path if ckpt else ""
     metrics = {"run_dir": str(out), "best_checkpoint": best, "epochs": trainer.current_epoch,
-               # the last epoch's validation metrics, and the best value of the one checkpoints follow
+               # the last epoch's validation metrics, and every one of the best checkpoint's
                "val": {k[4:]: float(v) for k, v in trainer.callback_metrics.items() if k.startswith("val/")},
                "best_val": best_validation(ckpt, dm) if trainer.is_global_zero else {}}
     if cfg.test:
@@ -112,16 +112,18 @@ def train(cfg: DictConfig, overrides: list[str] = ()) -> float | None:
 
 
 def best_validation(ckpt, dm) -> dict:
-    """Every validation metric of the best checkpoint (the callback keeps only the one it follows)."""
-    if not (ckpt and ckpt.best_model_path and dm.tracks.get("val")):
+    """Every validation metric of the best checkpoint (the callback keeps only the one it follows,
+    which stays, as the callback saw it, where rescoring has no such metric, e.g. val/loss)."""
+    if not (ckpt and ckpt.best_model_path and ckpt.best_model_score is not None):
         return {}
+    name, kept = (ckpt.monitor or "").removeprefix("val/"), float(ckpt.best_model_score)
+    if not dm.tracks.get("val"):
+        return {name: kept}
     net, _, _ = load_checkpoint(ckpt.best_model_path)
     scores = score_features(net, dm.tracks["val"], dm.eval_batch_size)
-    name = (ckpt.monitor or "").removeprefix("val/")
-    if name in scores and ckpt.best_model_score is not None and abs(scores[name] - float(ckpt.best_model_score)) > 1e-4:
-        log.warning("best checkpoint rescored on val: %s %.6f, during training %.6f",
-                    name, scores[name], float(ckpt.best_model_score))
-    return scores
+    if name in scores and abs(scores[name] - kept) > 1e-4:
+        log.warning("best checkpoint rescored on val: %s %.6f, during training %.6f", name, scores[name], kept)
+    return {name: kept} | scores
 
 
 def log_hparams(loggers, cfg: DictConfig, metrics: dict) -> None:
