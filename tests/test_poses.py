@@ -9,7 +9,7 @@ import numpy as np
 import pytest
 
 from pedstate.data import JaadSource
-from pedstate.tracks.alphapose import read_alphapose
+from pedstate.tracks.alphapose import box_of, read_alphapose, sanitize_keypoints
 from pedstate.tracks.coco import read_coco
 from pedstate.tracks.errors import InputError
 from pedstate.tracks.jaad import read_videos
@@ -123,6 +123,20 @@ def test_alphapose_bad_detections(tmp_path, bad, problem):
     assert err.value.entry == "detection 1" and err.value.path == str(path)
     dets = read_alphapose(path, skips := {})
     assert len(dets) == 1 and skips == {"bad_detection": 1} and dets[0].track_id == 4 and dets[0].frame == 3
+
+
+def test_alphapose_whole_file_conversion_equals_the_per_entry_path(tmp_path):
+    entries = [alphapose_entry(frame=f) for f in (3, 3, 4, 9)]
+    entries[1]["keypoints"][3] = float("nan")  # a missing joint
+    entries[2]["keypoints"][5] = 1.7  # confidence above 1: clipped
+    entries[3]["keypoints"][6] = 1e9  # beyond any image: clipped
+    path = tmp_path / "video_0001.json"
+    path.write_text(json.dumps(entries))
+    dets = read_alphapose(path)
+    assert [d.frame for d in dets] == [3, 3, 4, 9]
+    for d, e in zip(dets, entries):
+        np.testing.assert_array_equal(d.keypoints, sanitize_keypoints(e["keypoints"], path, "x"))
+        np.testing.assert_array_equal(d.box, box_of(e["box"], path, "x"))
 
 
 def test_alphapose_nan_and_malformed(tmp_path):

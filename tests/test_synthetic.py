@@ -53,6 +53,12 @@ def test_determinism(tmp_path, small):
     assert _files(again) == _files(small)
 
 
+def test_worker_processes_write_the_same_files(tmp_path, small):
+    parallel = generate(tmp_path, num_videos=6, seed=1, progress=False, workers=2)
+    assert parallel.name == small.name
+    assert _files(parallel) == _files(small)
+
+
 def test_cache_and_keys(tmp_path):
     d = generate(tmp_path, num_videos=2, seed=5, progress=False)
     stamp = {p: p.stat().st_mtime_ns for p in d.rglob("*")}

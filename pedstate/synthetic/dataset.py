@@ -18,6 +18,8 @@ import os
 import shutil
 import sys
 import zlib
+from concurrent.futures import ProcessPoolExecutor
+from multiprocessing import get_context
 from pathlib import Path
 
 import numpy as np
@@ -84,13 +86,26 @@ def intact(directory: Path) -> bool:
         return False
 
 
+def _write_video(p: dict, i: int, out: Path) -> None:
+    rng = np.random.default_rng(np.random.SeedSequence([p["seed"], i]))
+    writer.write_video(scene.simulate_video(rng, f"video_{i + 1:04d}", p, i), out)
+
+
+def default_workers(num_videos: int) -> int:
+    """One process per core (at most 8) for datasets big enough to pay for starting them."""
+    cores = len(os.sched_getaffinity(0)) if hasattr(os, "sched_getaffinity") else os.cpu_count() or 1
+    return 1 if num_videos < 64 else min(cores, 8)
+
+
 def generate(root: str | Path, *, num_videos: int = 60, seed: int = 0, progress: bool = True,
-             **params) -> Path:
+             workers: int | None = None, **params) -> Path:
     """Generate (or reuse) the synthetic dataset under root/<key>/ and return that directory.
 
     Layout: annotations/video_XXXX.xml, annotations_vehicle/video_XXXX_vehicle.xml,
     split_ids/{default,high_visibility,all_videos}/{train,val,test}.txt,
     poses/alphapose/video_XXXX.json, params.json, DONE.
+    ``workers`` processes write the videos (None: ``default_workers``); the files are the same
+    byte for byte whatever their number, so it is not part of the key.
     """
     p = resolve_params(num_videos, seed, params)
     root = Path(root)
@@ -106,13 +121,20 @@ def generate(root: str | Path, *, num_videos: int = 60, seed: int = 0, progress:
     writer.make_dirs(tmp)
     names = [f"video_{i + 1:04d}" for i in range(p["num_videos"])]
     bar = _progress(len(names), progress)
-    for i, name in enumerate(names):
-        rng = np.random.default_rng(np.random.SeedSequence([p["seed"], i]))
-        writer.write_video(scene.simulate_video(rng, name, p, i), tmp)
-        if bar is not None:
-            bar.update(1)
-        elif progress:
-            print(f"\rsynthetic: {i + 1}/{len(names)} videos", end="", file=sys.stderr, flush=True)
+    workers = default_workers(len(names)) if workers is None else max(1, int(workers))
+    # spawn, not fork: the caller may hold torch's thread pools, which a forked child must not inherit
+    pool = ProcessPoolExecutor(workers, mp_context=get_context("spawn")) if workers > 1 else None
+    done_videos = pool.map(_write_video, [p] * len(names), range(len(names)), [tmp] * len(names),
+                           chunksize=4) if pool else (_write_video(p, i, tmp) for i in range(len(names)))
+    try:
+        for i, _ in enumerate(done_videos):
+            if bar is not None:
+                bar.update(1)
+            elif progress:
+                print(f"\rsynthetic: {i + 1}/{len(names)} videos", end="", file=sys.stderr, flush=True)
+    finally:
+        if pool:
+            pool.shutdown(cancel_futures=True)
     if bar is not None:
         bar.close()
     elif progress:

@@ -11,6 +11,7 @@ skipped detections by reason instead (``data.strict=false``).
 from __future__ import annotations
 
 import json
+import os
 import re
 from dataclasses import dataclass
 from pathlib import Path
@@ -20,6 +21,9 @@ import numpy as np
 from pedstate.tracks.errors import InputError
 from pedstate.tracks.keypoints import NUM_JOINTS
 from pedstate.tracks.track import guard_keypoints
+
+
+DIGITS = re.compile(r"\d+")
 
 
 @dataclass
@@ -45,7 +49,7 @@ def frame_number(image_id, path, entry: str) -> int:
     """Frame number from an image id: 12, "12.jpg", "frame_000012.png"."""
     if isinstance(image_id, int) and not isinstance(image_id, bool):
         return image_id
-    digits = re.findall(r"\d+", Path(str(image_id)).stem)
+    digits = DIGITS.findall(os.path.splitext(os.path.basename(str(image_id)))[0])  # the file stem
     if not digits:
         raise InputError(path, entry, f"image_id {image_id!r} holds no frame number")
     return int(digits[-1])
@@ -68,6 +72,35 @@ def sanitize_keypoints(kp, path, entry: str, num_joints: int = NUM_JOINTS) -> np
     if np.any(conf < 0) or np.any(np.isnan(conf)):
         raise InputError(path, entry, "negative or NaN keypoint confidence", "confidences must lie in [0, 1]")
     return guard_keypoints(kp)
+
+
+def stacked_keypoints(items: list) -> np.ndarray | None:
+    """(N, J, 3) keypoints of every entry in one conversion, guarded, or None where any entry is
+    irregular: the per-entry path (``sanitize_keypoints``) then finds it and names it."""
+    try:
+        kp = np.array([item["keypoints"] for item in items], dtype=np.float32)
+    except (TypeError, ValueError, KeyError, IndexError):
+        return None
+    if kp.shape != (len(items), NUM_JOINTS * 3):
+        return None
+    kp = kp.reshape(len(items), NUM_JOINTS, 3)
+    conf = kp[..., 2]
+    if np.isnan(conf).any() or (conf < 0).any():
+        return None
+    return guard_keypoints(kp)
+
+
+def stacked_boxes(items: list) -> np.ndarray | None:
+    """(N, 4) xyxy boxes of every entry in one conversion, or None where any entry lacks a
+    regular box (the per-entry path then handles it)."""
+    try:
+        b = np.array([item.get("box", item.get("bbox")) for item in items], dtype=np.float64)
+    except (TypeError, ValueError, AttributeError):
+        return None
+    if b.shape != (len(items), 4) or not np.isfinite(b).all() or (b[:, 2:] <= 0).any():
+        return None
+    b[:, 2:] += b[:, :2]
+    return b.astype(np.float32)
 
 
 def box_of(values, path, entry: str) -> np.ndarray:
@@ -102,6 +135,8 @@ def parse_detections(items, path: Path, skips: dict | None, frames=None) -> list
     if not isinstance(items, list):
         raise InputError(path, "top level", "expected a list of detections (AlphaPose / COCO results format)")
     detections = []
+    stacked, boxes = stacked_keypoints(items), stacked_boxes(items)
+    frame_of = {} if frames is None else frames  # an image id repeats for every person in its frame
     for i, item in enumerate(items):
         entry = f"detection {i}"
         try:
@@ -109,10 +144,18 @@ def parse_detections(items, path: Path, skips: dict | None, frames=None) -> list
                 raise InputError(path, entry, "missing field image_id or keypoints",
                                  "each detection needs image_id and keypoints")
             image_id = item["image_id"]
-            frame = frames[image_id] if frames is not None and image_id in frames else frame_number(image_id, path, entry)
-            kp = sanitize_keypoints(item["keypoints"], path, entry)
-            box = item.get("box", item.get("bbox"))
-            box = keypoint_box(kp, path, entry) if box is None else box_of(box, path, entry)
+            try:
+                frame = frame_of[image_id]
+            except (KeyError, TypeError):
+                frame = frame_number(image_id, path, entry)
+                if frames is None and isinstance(image_id, (int, str)):
+                    frame_of[image_id] = frame
+            kp = stacked[i] if stacked is not None else sanitize_keypoints(item["keypoints"], path, entry)
+            if boxes is not None:
+                box = boxes[i]
+            else:
+                box = item.get("box", item.get("bbox"))
+                box = keypoint_box(kp, path, entry) if box is None else box_of(box, path, entry)
         except InputError as err:
             skip_or_raise(err, skips, "bad_detection")
             continue

@@ -40,34 +40,47 @@ def greedy_pairs(overlap: np.ndarray, min_iou: float) -> tuple[np.ndarray, np.nd
     return np.array(out_r, int), np.array(out_c, int)
 
 
+def pairwise_iou(a: np.ndarray, b: np.ndarray) -> np.ndarray:
+    """IoU of row i of (N, 4) ``a`` with row i of (N, 4) ``b``."""
+    lt, rb = np.maximum(a[:, :2], b[:, :2]), np.minimum(a[:, 2:], b[:, 2:])
+    inter = np.prod(np.clip(rb - lt, 0, None), axis=-1)
+    area = lambda x: np.prod(x[:, 2:] - x[:, :2], axis=-1)  # noqa: E731
+    return inter / (area(a) + area(b) - inter + 1e-9)
+
+
 def attach_poses(tracks: list[Track], detections: list[Detection], min_iou: float = 0.3) -> dict:
     """Fill ``keypoints`` and ``pose_mask`` of the tracks of one video in place.
 
     Per frame, pairs are taken greedily by descending IoU so a detection serves at most
     one track. Returns counts of matched / missing frames and unused detections.
     """
-    by_frame: dict[int, list[Detection]] = defaultdict(list)
-    for d in detections:
-        by_frame[d.frame].append(d)
     matched = 0
-    if tracks and by_frame:
-        # all (track, step) slots of the video, grouped by frame
+    if tracks and detections:
+        # every (track, step) slot of the video against every detection of the same frame
         owner = np.concatenate([np.full(len(t), i) for i, t in enumerate(tracks)])
         step = np.concatenate([np.arange(len(t)) for t in tracks])
         frames = np.concatenate([t.frames for t in tracks])
         boxes = np.concatenate([t.boxes for t in tracks])
-        order = np.argsort(frames, kind="stable")
-        uniq, starts = np.unique(frames[order], return_index=True)
-        for frame, idx in zip(uniq, np.split(order, starts[1:])):
-            dets = by_frame.get(int(frame))
-            if not dets:
-                continue
-            r, c = greedy_pairs(iou(boxes[idx], np.stack([d.box for d in dets])), min_iou)
-            for o, d in zip(idx[r], c):
-                track = tracks[owner[o]]
-                track.keypoints[step[o]] = dets[d].keypoints
-                track.pose_mask[step[o]] = True
-            matched += len(r)
+        det_frame = np.array([d.frame for d in detections], np.int64)
+        by_frame = np.argsort(det_frame, kind="stable")
+        lo = np.searchsorted(det_frame[by_frame], frames, "left")
+        n = np.searchsorted(det_frame[by_frame], frames, "right") - lo
+        slot = np.repeat(np.arange(len(frames)), n)
+        det = by_frame[np.arange(n.sum()) - np.repeat(np.cumsum(n) - n, n) + np.repeat(lo, n)]
+        overlap = pairwise_iou(boxes[slot], np.stack([d.box for d in detections])[det])
+        keep = overlap >= min_iou
+        slot, det, overlap = slot[keep], det[keep], overlap[keep]
+        # slots and detections belong to one frame each, so one greedy pass over all frames at
+        # once, frame by frame in order of descending overlap, equals a pass per frame
+        order = np.lexsort((-overlap, frames[slot]))
+        used_slot, used_det = np.zeros(len(frames), bool), np.zeros(len(detections), bool)
+        for s_, d_ in zip(slot[order].tolist(), det[order].tolist()):
+            if not used_slot[s_] and not used_det[d_]:
+                used_slot[s_] = used_det[d_] = True
+                track = tracks[owner[s_]]
+                track.keypoints[step[s_]] = detections[d_].keypoints
+                track.pose_mask[step[s_]] = True
+                matched += 1
     total = sum(len(tr) for tr in tracks)
     return {"frames": total, "matched": matched, "missing": total - matched,
             "detections": len(detections), "unused_detections": len(detections) - matched}
