@@ -31,8 +31,8 @@ objective: val/balanced_accuracy
 # Draw plots and extra test metrics into the run dir (and TensorBoard) when training ends.
 plots: true
 
-# sweeps/ holds the sweep and preset groups: found from the repository root (the cwd), or
-# wherever PEDSTATE_SWEEPS points.
+# sweeps/ holds the sweep and preset groups: the one beside conf/ (from any cwd), or wherever
+# PEDSTATE_SWEEPS points.
 hydra:
   searchpath:
-    - file://${oc.env:PEDSTATE_SWEEPS,sweeps}
+    - file://${sweeps_dir:}

@@ -3,12 +3,16 @@
 from __future__ import annotations
 
 import os
+from pathlib import Path
 
 from omegaconf import OmegaConf
 
 CONFIG_PATH = "../conf"  # relative to the entry-point modules in pedstate/
+SWEEPS = Path(__file__).resolve().parent.parent / "sweeps"  # beside conf/, whatever the cwd
 
 # Cached per process so every use inside one run resolves to the same value.
 OmegaConf.register_new_resolver("pid", lambda: os.getpid(), use_cache=True, replace=True)
 # The first argument that is set: lets `resume=<run dir>` choose the run directory.
 OmegaConf.register_new_resolver("first", lambda *a: next((x for x in a if x not in (None, "")), None), replace=True)
+# Where the sweep and preset groups live: PEDSTATE_SWEEPS if set, else sweeps/ beside conf/.
+OmegaConf.register_new_resolver("sweeps_dir", lambda: os.environ.get("PEDSTATE_SWEEPS") or str(SWEEPS), replace=True)

@@ -5,6 +5,8 @@ from __future__ import annotations
 
 import csv
 import json
+import subprocess
+import sys
 from pathlib import Path
 
 import pytest
@@ -15,7 +17,7 @@ from hydra.core.override_parser.overrides_parser import OverridesParser
 import pedstate.config  # noqa: F401 (registers the ${pid:} resolver)
 from pedstate.data import SyntheticSource
 from pedstate.report import report
-from tests.cli import ROOT, TINY, run_cli
+from tests.cli import ROOT, TINY, cli_env, run_cli
 
 GRID = ["ablation", "rnn", "embedding", "schedule"]
 DATA = {"default": [], "jaad": ["data=jaad", "data.root=/nonexistent/JAAD"]}  # composing reads no data
@@ -80,6 +82,15 @@ def multirun(tmp_path, *overrides) -> tuple[Path, object]:
 def read_csv(sweep: Path, name: str = "report.csv") -> dict[str, dict]:
     with (sweep / name).open() as f:
         return {r["configuration"]: r for r in csv.DictReader(f)}
+
+
+def test_sweeps_are_found_from_any_working_directory(tmp_path):
+    env = cli_env(tmp_path / "cache")
+    env.pop("PEDSTATE_SWEEPS", None)
+    proc = subprocess.run([sys.executable, "-m", "pedstate.train", "sweep=cv", "--cfg", "job"], cwd=tmp_path, env=env,
+                          capture_output=True, text=True, timeout=120)
+    assert proc.returncode == 0, proc.stderr[-2000:]
+    assert "holdout_every: 5" in proc.stdout
 
 
 def test_basic_launcher_keeps_results_of_a_diverging_job(tmp_path):
