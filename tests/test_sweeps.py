@@ -129,6 +129,7 @@ def test_cv_sweep_validates_on_every_training_video_once_and_never_tests(tmp_pat
     assert proc.returncode == 0, proc.stderr[-2000:]
     jobs = [json.loads((sweep / k / "metrics.json").read_text()) for k in ("0", "1")]
     assert all("test" not in m and m["best_val"]["frames"] > 0 for m in jobs)
+    assert all("test: 0 videos" in (sweep / k / "train.log").read_text() for k in ("0", "1"))  # never loaded
     pooled = SyntheticSource(str(tmp_path / "cache"), num_videos=10,
                              subsets={"train": ["train", "val"]}).load()["train"]
     assert sum(m["best_val"]["frames"] for m in jobs) == sum(int((t.labels >= 0).sum()) for t in pooled)

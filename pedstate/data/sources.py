@@ -8,12 +8,13 @@ loaders as a real one.
 from __future__ import annotations
 
 import logging
+import time
 from pathlib import Path
 
 import numpy as np
 
 from pedstate.tracks.errors import InputError
-from pedstate.tracks.jaad import read_split, read_videos
+from pedstate.tracks.jaad import read_split, read_videos, show_progress
 from pedstate.tracks.matching import attach_poses
 from pedstate.tracks.pose_sources import check_format, pose_videos, read_poses
 from pedstate.tracks.track import OCCLUSION, UNKNOWN, Track
@@ -122,14 +123,15 @@ class JaadSource:
                         self.poses, len(extra), extra[:3])
         totals = {"frames": 0, "matched": 0, "missing": 0, "detections": 0, "unused_detections": 0}
         skips: dict | None = None if self.strict else {}
-        no_pose = []
-        for video, tracks in by_video.items():
+        no_pose, started = [], time.perf_counter()
+        for i, (video, tracks) in enumerate(by_video.items()):
             detections = read_poses(self.poses, video, self.pose_format, skips) if video in available else None
             if detections is None:
                 no_pose.append(video)
                 detections = []
             for k, v in attach_poses(tracks, detections, self.min_iou).items():
                 totals[k] += v
+            show_progress(i + 1, len(by_video), started, f"[poses] matched {{}} {self.pose_format} videos")
         if no_pose:
             log.warning("%s: %d of %d videos have no %s poses; their frames carry a missing pose",
                         self.poses, len(no_pose), len(by_video), self.pose_format)
