@@ -226,6 +226,12 @@ def test_evaluate_cli_reproduces_the_training_test(trained):
     assert ev["majority_baseline"] == pytest.approx(train_metrics["majority_baseline"])
     for key in ("confusion_matrix", "ece", "transition_latency_frames", "flicker", "slices"):
         assert key in ev, key
+    sliced = train_metrics["evaluation"]["slices"]  # the training run slices its test frames too
+    assert {g: sorted(v) for g, v in sliced.items()} == {g: sorted(v) for g, v in ev["slices"].items()}
+    for group, slices in ev["slices"].items():
+        for name, m in slices.items():
+            assert sliced[group][name].pop("undefined", None) == m.pop("undefined", None)
+            assert sliced[group][name] == pytest.approx(m, abs=1e-5), (group, name)
     assert sum(map(sum, ev["confusion_matrix"]["counts"])) == ev["metrics"]["frames"]
     assert {Path(p).name for p in ev["plots"]} == {"confusion_matrix.png", "pr_curve.png", "reliability.png",
                                                     "timelines.png"}

@@ -41,6 +41,8 @@ def assert_same(cached: dict, expect: dict):
                 np.testing.assert_array_equal(a.flipped[g], b.flipped[g])
             np.testing.assert_array_equal(a.labels, b.labels)
             np.testing.assert_array_equal(a.frames, b.frames)
+            np.testing.assert_array_equal(a.height, b.height)
+            np.testing.assert_array_equal(a.occlusion, b.occlusion)
 
 
 def test_cache_equals_features_in_ram_and_skips_the_source(tmp_path, source):
@@ -64,7 +66,8 @@ def test_key_follows_source_and_features(source):
 def test_damaged_entry_is_detected_and_rebuilt(tmp_path, source, damage, caplog):
     expect = load_or_build(tmp_path, source, CFG, flip={"train"})
     expect = {k: [TrackFeatures(t.key, {g: np.array(x) for g, x in t.features.items()},
-                                {g: np.array(x) for g, x in t.flipped.items()}, np.array(t.labels), np.array(t.frames))
+                                {g: np.array(x) for g, x in t.flipped.items()}, np.array(t.labels), np.array(t.frames),
+                                np.array(t.height), np.array(t.occlusion))
                   for t in v] for k, v in expect.items()}  # fmt: skip
     entry = tmp_path / cache_key(source, CFG)
     if damage == "truncate_group":

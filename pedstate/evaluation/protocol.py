@@ -63,17 +63,13 @@ def score_features(net, tracks, batch_size: int = 64) -> dict:
 
 
 def after_training(net, dm, out_dir: Path, loggers=(), step: int = 0, plots: bool = True) -> dict:
-    """The protocol on a training run's test tracks (already featurised by its datamodule).
-
-    The datamodule keeps features, not boxes, so slices by box height and occlusion are
-    left to ``python -m pedstate.evaluate`` on the run's checkpoint.
-    """
+    """The protocol on a training run's test tracks (already featurised by its datamodule)."""
     tracks = dm.tracks["test"]
     if not any(np.any(t.labels >= 0) for t in tracks):
         log.warning("no scored test frame: no evaluation")
         return {}
     probs = predict_features(net, [t.features for t in tracks], dm.eval_batch_size)
-    preds = [TrackPrediction(t.key, t.frames, p, t.labels, None, None) for t, p in zip(tracks, probs)]
+    preds = [TrackPrediction(t.key, t.frames, p, t.labels, t.height, t.occlusion) for t, p in zip(tracks, probs)]
     result = evaluate(preds, out_dir, dm.majority_class, plots=False)
     if plots:
         try:  # a figure must never cost a finished run its metrics.json

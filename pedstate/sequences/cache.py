@@ -7,6 +7,8 @@ Layout of one cache entry, ``<root>/<key>/``::
     <subset>/keys.json         track keys, in order
     <subset>/labels.npy        (frames,) int8
     <subset>/frames.npy        (frames,) int64
+    <subset>/height.npy        (frames,) float32 box height, pixels
+    <subset>/occlusion.npy     (frames,) int8
     <subset>/<group>.npy       (frames, d) float32, all tracks end to end
     <subset>/<group>.flip.npy  the mirrored tracks' features (subsets built with flip)
 
@@ -43,7 +45,7 @@ from pedstate.features import FeatureConfig
 from pedstate.sequences.windows import TrackFeatures
 
 log = logging.getLogger(__name__)
-VERSION = 1  # bump when the layout or the feature code's output changes
+VERSION = 2  # bump when the layout or the feature code's output changes
 
 
 def describe(source) -> dict:
@@ -90,6 +92,8 @@ def write(entry: Path, tracks: dict[str, list[TrackFeatures]], about: dict) -> N
             (d / "keys.json").write_text(json.dumps([t.key for t in items]))
             np.save(d / "labels.npy", _cat([t.labels for t in items], np.int8))
             np.save(d / "frames.npy", _cat([t.frames for t in items], np.int64))
+            np.save(d / "height.npy", _cat([t.height for t in items], np.float32))
+            np.save(d / "occlusion.npy", _cat([t.occlusion for t in items], np.int8))
             flipped = any(t.flipped is not t.features for t in items)
             for g in items[0].features if items else []:
                 np.save(d / f"{g}.npy", _cat([t.features[g] for t in items], np.float32))
@@ -121,7 +125,7 @@ def read(entry: Path) -> dict[str, list[TrackFeatures]]:
         d = entry / subset
         off = np.load(d / "offsets.npy")
         keys = json.loads((d / "keys.json").read_text())
-        arrays = {"labels": np.load(d / "labels.npy", mmap_mode="r"), "frames": np.load(d / "frames.npy", mmap_mode="r")}
+        arrays = {name: np.load(d / f"{name}.npy", mmap_mode="r") for name in ("labels", "frames", "height", "occlusion")}
         for g in info["groups"]:
             arrays[g] = np.load(d / f"{g}.npy", mmap_mode="r")
             if info["flip"]:
@@ -133,6 +137,6 @@ def read(entry: Path) -> dict[str, list[TrackFeatures]]:
         out[subset] = [TrackFeatures(
             key, {g: arrays[g][s:e] for g in info["groups"]},
             {g: arrays[g + "~flip" if info["flip"] else g][s:e] for g in info["groups"]},
-            arrays["labels"][s:e], arrays["frames"][s:e])
+            arrays["labels"][s:e], arrays["frames"][s:e], arrays["height"][s:e], arrays["occlusion"][s:e])
             for key, s, e in zip(keys, off[:-1], off[1:])]  # fmt: skip
     return out

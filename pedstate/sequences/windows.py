@@ -14,13 +14,16 @@ from pedstate.tracks.track import STANDING, WALKING, Track
 
 @dataclass
 class TrackFeatures:
-    """A track's features, its mirror image's features, labels and step mask."""
+    """A track's features, its mirror image's features, labels and frames; box height and
+    occlusion per frame ride along so that scores can be sliced by them."""
 
     key: str
     features: dict[str, np.ndarray]
     flipped: dict[str, np.ndarray]
     labels: np.ndarray
     frames: np.ndarray
+    height: np.ndarray | None = None  # box height, pixels
+    occlusion: np.ndarray | None = None  # 0 none, 1 part, 2 full
 
     @classmethod
     def of(cls, track: Track, cfg: FeatureConfig, flip: bool = True) -> TrackFeatures:
@@ -31,7 +34,8 @@ class TrackFeatures:
         """``of`` for a whole subset, extracted in cache-sized blocks of tracks (much faster)."""
         feats = extract_many(tracks, cfg)
         flipped = extract_many([t.flipped() for t in tracks], cfg) if flip else feats
-        return [cls(t.key, f, ff, t.labels.astype(np.int64), t.frames) for t, f, ff in zip(tracks, feats, flipped)]
+        return [cls(t.key, f, ff, t.labels.astype(np.int64), t.frames, t.boxes[:, 3] - t.boxes[:, 1], t.occlusion)
+                for t, f, ff in zip(tracks, feats, flipped)]
 
     def __len__(self) -> int:
         return len(self.labels)

@@ -17,11 +17,15 @@ def iou(a: np.ndarray, b: np.ndarray) -> np.ndarray:
         >>> iou(np.array([[0, 0, 2, 2]]), np.array([[1, 0, 3, 2], [5, 5, 6, 6]])).round(3)
         array([[0.333, 0.   ]])
     """
-    lt = np.maximum(a[:, None, :2], b[None, :, :2])
-    rb = np.minimum(a[:, None, 2:], b[None, :, 2:])
+    return iou_each(a[:, None, :], b[None, :, :])
+
+
+def iou_each(a: np.ndarray, b: np.ndarray) -> np.ndarray:
+    """IoU of xyxy boxes ``a[..., :]`` and ``b[..., :]`` element by element (broadcast)."""
+    lt, rb = np.maximum(a[..., :2], b[..., :2]), np.minimum(a[..., 2:], b[..., 2:])
     inter = np.prod(np.clip(rb - lt, 0, None), axis=-1)
-    area = lambda x: np.prod(x[:, 2:] - x[:, :2], axis=-1)  # noqa: E731
-    return inter / (area(a)[:, None] + area(b)[None, :] - inter + 1e-9)
+    area = lambda x: np.prod(x[..., 2:] - x[..., :2], axis=-1)  # noqa: E731
+    return inter / (area(a) + area(b) - inter + 1e-9)
 
 
 def greedy_pairs(overlap: np.ndarray, min_iou: float) -> tuple[np.ndarray, np.ndarray]:
@@ -38,14 +42,6 @@ def greedy_pairs(overlap: np.ndarray, min_iou: float) -> tuple[np.ndarray, np.nd
         if r not in used_r and c not in used_c:
             used_r.add(r), used_c.add(c), out_r.append(r), out_c.append(c)
     return np.array(out_r, int), np.array(out_c, int)
-
-
-def pairwise_iou(a: np.ndarray, b: np.ndarray) -> np.ndarray:
-    """IoU of row i of (N, 4) ``a`` with row i of (N, 4) ``b``."""
-    lt, rb = np.maximum(a[:, :2], b[:, :2]), np.minimum(a[:, 2:], b[:, 2:])
-    inter = np.prod(np.clip(rb - lt, 0, None), axis=-1)
-    area = lambda x: np.prod(x[:, 2:] - x[:, :2], axis=-1)  # noqa: E731
-    return inter / (area(a) + area(b) - inter + 1e-9)
 
 
 def attach_poses(tracks: list[Track], detections: list[Detection], min_iou: float = 0.3) -> dict:
@@ -65,14 +61,14 @@ def attach_poses(tracks: list[Track], detections: list[Detection], min_iou: floa
         by_frame = np.argsort(det_frame, kind="stable")
         lo = np.searchsorted(det_frame[by_frame], frames, "left")
         n = np.searchsorted(det_frame[by_frame], frames, "right") - lo
-        slot = np.repeat(np.arange(len(frames)), n)
+        slot = np.repeat(np.arange(len(frames)), n)  # slot i pairs with by_frame[lo[i]:lo[i] + n[i]]
         det = by_frame[np.arange(n.sum()) - np.repeat(np.cumsum(n) - n, n) + np.repeat(lo, n)]
-        overlap = pairwise_iou(boxes[slot], np.stack([d.box for d in detections])[det])
-        keep = overlap >= min_iou
-        slot, det, overlap = slot[keep], det[keep], overlap[keep]
+        ious = iou_each(boxes[slot], np.stack([d.box for d in detections])[det])
+        keep = ious >= min_iou
+        slot, det, ious = slot[keep], det[keep], ious[keep]
         # slots and detections belong to one frame each, so one greedy pass over all frames at
         # once, frame by frame in order of descending overlap, equals a pass per frame
-        order = np.lexsort((-overlap, frames[slot]))
+        order = np.lexsort((-ious, frames[slot]))
         used_slot, used_det = np.zeros(len(frames), bool), np.zeros(len(detections), bool)
         for s_, d_ in zip(slot[order].tolist(), det[order].tolist()):
             if not used_slot[s_] and not used_det[d_]:
