@@ -14,7 +14,6 @@ from hydra import compose, initialize_config_dir
 from hydra._internal.core_plugins.basic_sweeper import BasicSweeper
 from hydra.core.override_parser.overrides_parser import OverridesParser
 
-import pedstate.config  # noqa: F401 (registers the ${pid:} resolver)
 from pedstate.data import SyntheticSource
 from pedstate.report import report
 from tests.cli import ROOT, TINY, cli_env, run_cli

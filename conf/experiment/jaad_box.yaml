@@ -13,7 +13,7 @@
 #   + cosine lr, 80 epochs (chosen)                                           0.832
 # The supported form of that protocol (folds by sorted position, not video number):
 #   python -m pedstate.train -m sweep=cv experiment=jaad_box data.root=/path/to/JAAD
-# gives 0.844 +- 0.025 for this preset (5 folds, 7 min 44 s on one thread; each fold's best epoch).
+# gives 0.844 +- 0.025 for this preset (5 folds, 7 min 16 s on one thread; each fold's best epoch).
 defaults:
   - jaad_paper
   - override /features: box
