@@ -3,6 +3,9 @@
 from __future__ import annotations
 
 import json
+import os
+import subprocess
+import sys
 import xml.etree.ElementTree as ET
 from pathlib import Path
 
@@ -13,6 +16,7 @@ from pedstate.synthetic import dataset_stats, generate
 from pedstate.synthetic import gait, skeleton
 from pedstate.synthetic.dataset import dataset_key, resolve_params
 from pedstate.tracks.keypoints import J
+from tests.cli import ROOT
 
 ACTIONS = {"walking", "standing"}
 GESTURES = {"__undefined__", "greet", "yield", "rightofway", "other"}
@@ -57,6 +61,19 @@ def test_worker_processes_write_the_same_files(tmp_path, small):
     parallel = generate(tmp_path, num_videos=6, seed=1, progress=False, workers=2)
     assert parallel.name == small.name
     assert _files(parallel) == _files(small)
+
+
+def test_workers_that_cannot_start_leave_the_work_to_this_process(tmp_path, small):
+    # spawned workers re-run a script that has no __main__ guard and die: the videos are still written
+    script = tmp_path / "no_guard.py"
+    script.write_text("import pedstate.synthetic.dataset as d\nd.start_method = lambda: 'spawn'\n"
+                      f"d.generate({str(tmp_path / 'out')!r}, num_videos=6, seed=1, progress=False, workers=2)\n")
+    proc = subprocess.run([sys.executable, str(script)], capture_output=True, text=True, timeout=120,
+                          env={**os.environ, "PYTHONPATH": str(ROOT)})
+    assert proc.returncode == 0, proc.stderr[-2000:]
+    assert "worker processes failed" in proc.stderr
+    (out,) = (tmp_path / "out").iterdir()  # no temporary directory left beside it
+    assert _files(out) == _files(small)
 
 
 def test_cache_and_keys(tmp_path):

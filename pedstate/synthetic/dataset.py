@@ -17,8 +17,10 @@ import logging
 import os
 import shutil
 import sys
+import threading
 import zlib
 from concurrent.futures import ProcessPoolExecutor
+from concurrent.futures.process import BrokenProcessPool
 from multiprocessing import get_context
 from pathlib import Path
 
@@ -97,6 +99,45 @@ def default_workers(num_videos: int) -> int:
     return 1 if num_videos < 64 else min(cores, 8)
 
 
+def start_method() -> str:
+    """fork where it is safe (Linux, no other Python thread): no re-import of the caller's main
+    module, so no ``if __name__ == "__main__"`` guard is needed and no second of start-up is spent
+    importing torch per worker; spawn elsewhere. The workers run NumPy only, never OpenMP."""
+    return "fork" if sys.platform.startswith("linux") and threading.active_count() == 1 else "spawn"
+
+
+def write_videos(p: dict, out: Path, workers: int, progress: bool) -> None:
+    """Every video of ``p`` into ``out``, by ``workers`` processes, with a progress bar."""
+    n = p["num_videos"]
+    if workers > 1:
+        method = start_method()
+        log.info("synthetic: %d videos by %d worker processes (%s)", n, workers, method)
+        pool = ProcessPoolExecutor(workers, mp_context=get_context(method))
+        try:
+            return _show(pool.map(_write_video, [p] * n, range(n), [out] * n, chunksize=4), n, progress)
+        except BrokenProcessPool:  # e.g. spawned workers re-running a script with no __main__ guard
+            log.warning("synthetic: worker processes failed; writing the videos in this process")
+        finally:
+            pool.shutdown(cancel_futures=True)
+    _show((_write_video(p, i, out) for i in range(n)), n, progress)
+
+
+def _show(done, n: int, progress: bool) -> None:
+    """Run through ``done`` (one item per finished video) with a progress bar or line."""
+    bar = _progress(n, progress)
+    try:
+        for i, _ in enumerate(done):
+            if bar is not None:
+                bar.update(1)
+            elif progress:
+                print(f"\rsynthetic: {i + 1}/{n} videos", end="", file=sys.stderr, flush=True)
+    finally:
+        if bar is not None:
+            bar.close()
+        elif progress:
+            print(file=sys.stderr)
+
+
 def generate(root: str | Path, *, num_videos: int = 60, seed: int = 0, progress: bool = True,
              workers: int | None = None, **params) -> Path:
     """Generate (or reuse) the synthetic dataset under root/<key>/ and return that directory.
@@ -120,25 +161,11 @@ def generate(root: str | Path, *, num_videos: int = 60, seed: int = 0, progress:
         shutil.rmtree(tmp)
     writer.make_dirs(tmp)
     names = [f"video_{i + 1:04d}" for i in range(p["num_videos"])]
-    bar = _progress(len(names), progress)
-    workers = default_workers(len(names)) if workers is None else max(1, int(workers))
-    # spawn, not fork: the caller may hold torch's thread pools, which a forked child must not inherit
-    pool = ProcessPoolExecutor(workers, mp_context=get_context("spawn")) if workers > 1 else None
-    done_videos = pool.map(_write_video, [p] * len(names), range(len(names)), [tmp] * len(names),
-                           chunksize=4) if pool else (_write_video(p, i, tmp) for i in range(len(names)))
     try:
-        for i, _ in enumerate(done_videos):
-            if bar is not None:
-                bar.update(1)
-            elif progress:
-                print(f"\rsynthetic: {i + 1}/{len(names)} videos", end="", file=sys.stderr, flush=True)
-    finally:
-        if pool:
-            pool.shutdown(cancel_futures=True)
-    if bar is not None:
-        bar.close()
-    elif progress:
-        print(file=sys.stderr)
+        write_videos(p, tmp, default_workers(len(names)) if workers is None else max(1, int(workers)), progress)
+    except BaseException:
+        shutil.rmtree(tmp, ignore_errors=True)
+        raise
     writer.write_splits(names, tmp, np.random.default_rng(np.random.SeedSequence([p["seed"], 10**6])))
     (tmp / "params.json").write_text(json.dumps(p, sort_keys=True, indent=1) + "\n")
     done = {"version": GENERATOR_VERSION, "files": manifest(tmp)}
