@@ -102,8 +102,7 @@ class JaadSource:
         if self.poses is not None:
             self.attach(by_video)
         for t in tracks:
-            h = t.boxes[:, 3] - t.boxes[:, 1]
-            t.labels[(t.occlusion > self.max_occlusion) | (h < self.min_height)] = UNKNOWN
+            t.labels[(t.occlusion > self.max_occlusion) | (t.heights < self.min_height)] = UNKNOWN
             if self.require_pose:
                 t.labels[~t.pose_mask] = UNKNOWN
         out = {}

@@ -57,5 +57,5 @@ def predict_tracks(net: MotionStateNet, tracks: list[Track], features: FeatureCo
     """Features of each track (no flip) -> causal predictions of all its frames."""
     feats = [TrackFeatures.of(t, features, flip=False).features for t in tracks]
     probs = predict_features(net, feats, batch_size)
-    return [TrackPrediction(t.key, t.frames, p, t.labels.astype(np.int64), t.boxes[:, 3] - t.boxes[:, 1],
+    return [TrackPrediction(t.key, t.frames, p, t.labels.astype(np.int64), t.heights,
                             t.occlusion.astype(np.int64)) for t, p in zip(tracks, probs)]

@@ -34,7 +34,7 @@ class TrackFeatures:
         """``of`` for a whole subset, extracted in cache-sized blocks of tracks (much faster)."""
         feats = extract_many(tracks, cfg)
         flipped = extract_many([t.flipped() for t in tracks], cfg) if flip else feats
-        return [cls(t.key, f, ff, t.labels.astype(np.int64), t.frames, t.boxes[:, 3] - t.boxes[:, 1], t.occlusion)
+        return [cls(t.key, f, ff, t.labels.astype(np.int64), t.frames, t.heights, t.occlusion)
                 for t, f, ff in zip(tracks, feats, flipped)]
 
     def __len__(self) -> int:

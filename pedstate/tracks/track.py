@@ -91,6 +91,11 @@ class Track:
         return len(self.frames)
 
     @property
+    def heights(self) -> np.ndarray:
+        """(T,) box height per frame, pixels."""
+        return self.boxes[:, 3] - self.boxes[:, 1]
+
+    @property
     def key(self) -> str:
         return f"{self.video}/{self.track_id}"
 
