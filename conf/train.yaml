@@ -24,6 +24,9 @@ seed: 0
 resume: null
 # Start from a checkpoint's weights, optimizer and loop state (Lightning's ckpt_path).
 ckpt_path: null
+# Start a new run from a checkpoint's network weights only (same features and model settings),
+# e.g. pretrained on the generated data, fine-tuned on JAAD; optimizer and epochs start afresh.
+init_weights: null
 # Score the best checkpoint on the test subset when training ends.
 test: true
 # What a sweeper optimises (returned by the job).

@@ -30,10 +30,21 @@ def test_bad_override_gets_one_clear_message(cache, tmp_path, override, says):
     assert "Traceback" not in proc.stderr
 
 
-def test_checkpoint_from_another_feature_configuration_is_refused(cache, tmp_path):
-    run_cli("pedstate.train", *TINY, "trainer.max_epochs=1", "features=no_angle", f"hydra.run.dir={tmp_path}/a",
-            cache=cache)
-    ckpt = tmp_path / "a" / "checkpoints" / "last.ckpt"
-    proc = run_cli("pedstate.train", *TINY, f"ckpt_path={ckpt}", f"hydra.run.dir={tmp_path}/b", cache=cache, check=False)
+@pytest.fixture(scope="module")
+def no_angle_checkpoint(cache, tmp_path_factory) -> Path:
+    run = tmp_path_factory.mktemp("no_angle")
+    run_cli("pedstate.train", *TINY, "trainer.max_epochs=1", "features=no_angle", f"hydra.run.dir={run}", cache=cache)
+    return run / "checkpoints" / "last.ckpt"
+
+
+@pytest.mark.parametrize("key", ["ckpt_path", "init_weights"])
+@pytest.mark.parametrize("change,says", [
+    ("features=all", "checkpoint was trained with features"),
+    ("model.hidden_size=8", "checkpoint's network is"),
+])  # fmt: skip
+def test_checkpoint_of_another_configuration_is_refused(cache, tmp_path, no_angle_checkpoint, key, change, says):
+    proc = run_cli("pedstate.train", *TINY, "features=no_angle", change, f"{key}={no_angle_checkpoint}",
+                   f"hydra.run.dir={tmp_path}/b",
+                   cache=cache, check=False)
     assert proc.returncode == 2
-    assert "checkpoint was trained with features" in proc.stderr and "Traceback" not in proc.stderr
+    assert says in proc.stderr and "Traceback" not in proc.stderr

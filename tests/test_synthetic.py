@@ -205,9 +205,9 @@ def test_stats_like_jaad(medium_stats):
 
 
 def test_default_size_scale(medium_stats):
-    # 24 videos here; the default 60 holds roughly 25k-40k labelled frames (a subset varies more)
+    # 24 videos here; the default's 960 hold 485,936 box frames, 506 a video (a sample varies more)
     per_video = medium_stats["frames"] / medium_stats["videos"]
-    assert 20_000 <= 60 * per_video <= 45_000
+    assert 350 <= per_video <= 700
 
 
 def test_gait_cadence_and_stride():
@@ -246,3 +246,55 @@ def test_plot_samples(tmp_path):
 
     out = plot_samples(tmp_path / "fig.png")
     assert out.exists() and out.stat().st_size > 10_000
+
+
+def _reference_dynamics(track, lo, hi, state):
+    """Frame by frame, the definition in pedstate.synthetic.compare."""
+    rows = []
+    b, lab, fr = track.boxes.astype(float), track.labels, track.frames
+    for i in range(2, len(b)):
+        if not (lab[i] == lab[i - 1] == lab[i - 2] == state and fr[i] - fr[i - 2] == 2):
+            continue
+        w = [max(b[j, 2] - b[j, 0], 1.0) for j in (i - 2, i - 1, i)]
+        h = [max(b[j, 3] - b[j, 1], 1.0) for j in (i - 2, i - 1, i)]
+        cx = [(b[j, 0] + b[j, 2]) / 2 for j in (i - 2, i - 1, i)]
+        if lo <= h[2] < hi:
+            rows.append([abs(np.log(w[2] / w[1])), abs(np.log(h[2] / h[1])), abs(cx[2] - cx[1]) / h[2],
+                         abs(cx[2] - 2 * cx[1] + cx[0]) / h[2]])
+    return np.array(rows)
+
+
+@pytest.mark.parametrize("case", ["walking", "mixed labels", "frame gap"])
+def test_box_dynamics_matches_a_frame_by_frame_reference(case):
+    from pedstate.synthetic.compare import MEASURES, box_dynamics
+    from pedstate.tracks.track import Track
+
+    rng = np.random.default_rng(len(case))
+    T = 40
+    frames = np.arange(T) + (np.arange(T) >= 20) * 5 * (case == "frame gap")
+    labels = np.ones(T, np.int8) if case != "mixed labels" else (rng.random(T) < 0.6).astype(np.int8)
+    x0, h = np.cumsum(rng.normal(2, 3, T)) + 500, 100 + 60 * rng.random(T)
+    boxes = np.column_stack([x0, 300 - h, x0 + h * rng.uniform(0.3, 0.5, T), np.full(T, 300.0)])
+    track = Track("v", "p", frames, np.zeros((T, 17, 3)), boxes, labels, np.zeros(T, bool))
+    got = box_dynamics([track], bands=((0, 130), (130, 200)))
+    for state, code in (("walking", 1), ("standing", 0)):
+        for lo, hi in ((0, 130), (130, 200)):
+            ref, row = _reference_dynamics(track, lo, hi, code), got[state][f"{lo}-{hi} px"]
+            assert row["frames"] == len(ref)
+            if len(ref):
+                np.testing.assert_allclose([row[k] for k in MEASURES], ref.mean(0), rtol=1e-4)
+            else:
+                assert all(np.isnan(row[k]) for k in MEASURES)
+
+
+def test_cli_compares_box_dynamics_with_a_jaad_tree(tmp_path, small):
+    # any JAAD-shaped tree will do; the generated one stands in for a JAAD checkout here
+    proc = subprocess.run([sys.executable, "-m", "pedstate.synthetic", "--num-videos", "6", "--seed", "1",
+                           "--root", str(small.parent), "--compare", str(small), "--split", "default", "--no-progress"],
+                          cwd=ROOT, capture_output=True, text=True, timeout=300,
+                          env={**os.environ, "PEDSTATE_CACHE": str(tmp_path), "PYTHONPATH": str(ROOT)})
+    assert proc.returncode == 0, proc.stderr[-2000:]
+    table = proc.stdout.split("box dynamics")[1].splitlines()
+    ratios = [float(line.split()[-1]) for line in table if line.strip().startswith("|d log w|")]
+    assert len(ratios) == 6 and all(np.isfinite(r) and r > 0 for r in ratios)
+    assert f"dataset: {small}" in proc.stdout

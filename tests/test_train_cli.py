@@ -77,3 +77,13 @@ def test_bad_override_says_what_to_fix(cache, tmp_path):
                    cache=cache, check=False)
     assert proc.returncode != 0
     assert "wings" in proc.stderr and "choose from" in proc.stderr
+
+
+def test_init_weights_starts_a_new_run_from_a_checkpoints_network(cache, tmp_path):
+    """With no epoch of its own, a run initialised from another run's best checkpoint scores the
+    test frames exactly as that run did (refusals: tests/test_bad_config.py)."""
+    a, b = tmp_path / "a", tmp_path / "b"
+    run_cli("pedstate.train", *TINY, f"hydra.run.dir={a}", cache=cache)
+    best = json.loads((a / "metrics.json").read_text())["best_checkpoint"]
+    run_cli("pedstate.train", *TINY, f"init_weights={best}", "trainer.max_epochs=0", f"hydra.run.dir={b}", cache=cache)
+    assert json.loads((b / "metrics.json").read_text())["test"] == json.loads((a / "metrics.json").read_text())["test"]

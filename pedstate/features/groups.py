@@ -5,7 +5,7 @@ Embedding groups (each gets its own Linear -> BatchNorm -> tanh in the model):
   distance       left/right separations (12), plus their time differences    12 (+12)
   angle          static angles, sin/cos                                       32
   angle_dynamic  wrapped time differences of the 16 raw angles                16
-  box            the bounding-box track alone, with the ego-vehicle state     45
+  box            the bounding-box track alone, with the ego-vehicle state     66
 ``dynamic=False`` drops the time differences inside ``distance`` and the
 ``angle_dynamic`` group (the paper's "without dynamic" ablation).
 """

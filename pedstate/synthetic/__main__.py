@@ -1,27 +1,47 @@
-"""CLI: python -m pedstate.synthetic [--num-videos N] [--seed S] [--root DIR] [--workers W]
+"""CLI: python -m pedstate.synthetic [--num-videos N] [--seed S] [--root DIR] [--workers W] [--compare JAAD]
 
-Generates (or reuses) the synthetic dataset and prints its statistics.
+Generates (or reuses) the synthetic dataset and prints its statistics; by default the one a
+default training run uses (conf/data/default.yaml, under the same cache). --compare also prints
+its box dynamics beside those of a JAAD tree's train and val videos (pedstate.synthetic.compare).
 """
 
 import argparse
+import os
 import sys
 import time
+from pathlib import Path
 
 from pedstate.synthetic import dataset_stats, format_stats, generate
+
+DEFAULT_VIDEOS = 960  # conf/data/default.yaml
 
 
 def main(argv=None) -> int:
     ap = argparse.ArgumentParser(prog="python -m pedstate.synthetic", description=__doc__)
-    ap.add_argument("--num-videos", type=int, default=60)
+    ap.add_argument("--num-videos", type=int, default=DEFAULT_VIDEOS)
     ap.add_argument("--seed", type=int, default=0)
-    ap.add_argument("--root", default=".cache/pedstate/synthetic")
+    cache = Path(os.environ.get("PEDSTATE_CACHE", ".cache/pedstate"))
+    ap.add_argument("--root", default=str(cache / "synthetic"), help="default: $PEDSTATE_CACHE/synthetic, "
+                    "else .cache/pedstate/synthetic (where a training run started here keeps it)")
     ap.add_argument("--workers", type=int, default=None, help="processes (default: one per core from 64 videos)")
     ap.add_argument("--no-progress", action="store_true")
+    ap.add_argument("--compare", metavar="JAAD", help="a JAAD checkout: print box dynamics beside its train+val")
+    ap.add_argument("--split", default="high_visibility", help="the JAAD split_ids/ to compare with")
     a = ap.parse_args(argv)
     t0 = time.perf_counter()
     out = generate(a.root, num_videos=a.num_videos, seed=a.seed, progress=not a.no_progress, workers=a.workers)
     print(f"dataset: {out}  ({time.perf_counter() - t0:.1f} s)")
     print(format_stats(dataset_stats(out)))
+    if a.compare:
+        from pedstate.data.sources import JaadSource
+        from pedstate.synthetic.compare import box_dynamics, format_comparison
+
+        ours = JaadSource(str(out), subsets={"all": ["train", "val", "test"]}, cache_dir=str(cache)).load()["all"]
+        real = JaadSource(a.compare, split=a.split, subsets={"train+val": ["train", "val"]},
+                          cache_dir=str(cache)).load()["train+val"]
+        print(f"\nbox dynamics, mean per frame (generated: all {len(ours)} tracks; JAAD {a.split}: "
+              f"{len(real)} train+val tracks)")
+        print(format_comparison(box_dynamics(ours), box_dynamics(real)))
     return 0
 
 

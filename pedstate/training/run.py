@@ -59,15 +59,19 @@ def resumed(cfg: DictConfig, overrides: list[str]) -> DictConfig:
     return merged
 
 
-def check_checkpoint_features(ckpt_path: str, features: dict) -> None:
-    """A checkpoint from another feature configuration cannot continue this run: say so plainly."""
-    import torch
-
-    hp = torch.load(ckpt_path, map_location="cpu", weights_only=True).get("hyper_parameters", {})
-    if hp.get("features") and hp["features"] != features:
+def check_checkpoint(ckpt_path: str, module: MotionStateModule):
+    """A checkpoint from another feature configuration or network shape cannot serve this run:
+    say so plainly. Returns its network."""
+    net, _, hp = load_checkpoint(ckpt_path)
+    if hp["features"] != module.hparams.features:
         raise InputError(ckpt_path, "hyper_parameters.features",
-                         f"checkpoint was trained with features {hp['features']}, this run uses {features}",
-                         "use the same features=... as the checkpoint's run, or train from scratch")
+                         f"checkpoint was trained with features {hp['features']}, this run uses {module.hparams.features}",
+                         "use the same features=... as the checkpoint's run")
+    if net.hparams() != module.net.hparams():
+        raise InputError(ckpt_path, "hyper_parameters.net",
+                         f"checkpoint's network is {net.hparams()}, this run's is {module.net.hparams()}",
+                         "use the same model.* settings as the checkpoint's run")
+    return net
 
 
 @recorded  # status.json in the run dir: running / completed / failed (pedstate.evaluation.status)
@@ -80,8 +84,15 @@ def train(cfg: DictConfig, overrides: list[str] = ()) -> float | None:
     if not cfg.get("resume"):
         (out / "config.yaml").write_text(OmegaConf.to_yaml(cfg, resolve=True))
     dm, module = build(cfg)
+    if cfg.get("init_weights"):
+        if cfg.ckpt_path:
+            raise ValueError("init_weights and ckpt_path both given: init_weights starts a new run from a "
+                             "checkpoint's weights, ckpt_path continues its training; pass one")
+        # a new run from another run's network (pretrain on one source, fine-tune on another)
+        module.net.load_state_dict(check_checkpoint(cfg.init_weights, module).state_dict())
+        log.info("initial weights from %s", cfg.init_weights)
     if cfg.ckpt_path and cfg.ckpt_path != "last":
-        check_checkpoint_features(cfg.ckpt_path, module.hparams.features)
+        check_checkpoint(cfg.ckpt_path, module)
     loggers = list(instantiate(cfg.logger).values()) if cfg.get("logger") else []
     callbacks = list(instantiate(cfg.callbacks).values()) if cfg.get("callbacks") else []
     trainer: L.Trainer = instantiate(cfg.trainer, logger=loggers, callbacks=callbacks)
