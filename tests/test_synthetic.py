@@ -204,6 +204,14 @@ def test_stats_like_jaad(medium_stats):
     assert s["gesture_fraction"] > 0
 
 
+def test_one_default_size():
+    from omegaconf import OmegaConf
+
+    from pedstate.synthetic import NUM_VIDEOS
+
+    assert OmegaConf.load(ROOT / "conf" / "data" / "default.yaml").num_videos == NUM_VIDEOS
+
+
 def test_default_size_scale(medium_stats):
     # 24 videos here; the default's 960 hold 485,936 box frames, 506 a video (a sample varies more)
     per_video = medium_stats["frames"] / medium_stats["videos"]

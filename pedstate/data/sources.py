@@ -145,14 +145,15 @@ class JaadSource:
 class SyntheticSource:
     """The embedded default: generated pedestrians written as a JAAD tree + AlphaPose JSON."""
 
-    def __init__(self, cache_dir: str, num_videos: int = 60, seed: int = 0, **jaad_kwargs):
+    def __init__(self, cache_dir: str, num_videos: int | None = None, seed: int = 0, **jaad_kwargs):
         self.cache_dir, self.num_videos, self.seed = Path(cache_dir), num_videos, seed
         self.jaad_kwargs = jaad_kwargs
 
     def load(self) -> dict[str, list[Track]]:
-        from pedstate.synthetic import generate
+        from pedstate.synthetic import NUM_VIDEOS, generate
 
-        root = generate(self.cache_dir / "synthetic", num_videos=self.num_videos, seed=self.seed)
+        n = NUM_VIDEOS if self.num_videos is None else self.num_videos
+        root = generate(self.cache_dir / "synthetic", num_videos=n, seed=self.seed)
         log.info("synthetic dataset: %s", root)
         return JaadSource(str(root), poses=str(root / "poses" / "alphapose"), cache_dir=str(self.cache_dir),
                           **self.jaad_kwargs).load()

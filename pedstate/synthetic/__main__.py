@@ -11,14 +11,12 @@ import sys
 import time
 from pathlib import Path
 
-from pedstate.synthetic import dataset_stats, format_stats, generate
-
-DEFAULT_VIDEOS = 960  # conf/data/default.yaml
+from pedstate.synthetic import NUM_VIDEOS, dataset_stats, format_stats, generate
 
 
 def main(argv=None) -> int:
     ap = argparse.ArgumentParser(prog="python -m pedstate.synthetic", description=__doc__)
-    ap.add_argument("--num-videos", type=int, default=DEFAULT_VIDEOS)
+    ap.add_argument("--num-videos", type=int, default=NUM_VIDEOS)
     ap.add_argument("--seed", type=int, default=0)
     cache = Path(os.environ.get("PEDSTATE_CACHE", ".cache/pedstate"))
     ap.add_argument("--root", default=str(cache / "synthetic"), help="default: $PEDSTATE_CACHE/synthetic, "

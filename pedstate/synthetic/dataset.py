@@ -30,6 +30,7 @@ from pedstate.synthetic import scene, writer
 
 log = logging.getLogger(__name__)
 GENERATOR_VERSION = "2"  # bump whenever the output changes: it is part of the cache key
+NUM_VIDEOS = 960  # the embedded default (conf/data/default.yaml, tested equal)
 DEFAULTS = {
     "fps": 30.0,
     "width": 1920,
@@ -138,7 +139,7 @@ def _show(done, n: int, progress: bool) -> None:
             print(file=sys.stderr)
 
 
-def generate(root: str | Path, *, num_videos: int = 60, seed: int = 0, progress: bool = True,
+def generate(root: str | Path, *, num_videos: int = NUM_VIDEOS, seed: int = 0, progress: bool = True,
              workers: int | None = None, **params) -> Path:
     """Generate (or reuse) the synthetic dataset under root/<key>/ and return that directory.
 
