@@ -202,6 +202,9 @@ def test_stats_like_jaad(medium_stats):
     assert 0.8 < s["box_detection_rate"] < 1.0
     assert s["occlusion"]["part"] > 0.03 and 0.005 < s["occlusion"]["full"] < 0.15
     assert s["gesture_fraction"] > 0
+    ego = s["ego_actions"]  # every JAAD action occurs; more steady driving than JAAD's 6% (docs/synthetic.md)
+    assert all(v > 0.01 for v in ego.values()) and sum(ego.values()) == pytest.approx(1.0)
+    assert ego["decelerating"] + ego["accelerating"] > 0.2
 
 
 def test_one_default_size():
@@ -306,3 +309,40 @@ def test_cli_compares_box_dynamics_with_a_jaad_tree(tmp_path, small):
     ratios = [float(line.split()[-1]) for line in table if line.strip().startswith("|d log w|")]
     assert len(ratios) == 6 and all(np.isfinite(r) and r > 0 for r in ratios)
     assert f"dataset: {small}" in proc.stdout
+
+
+@pytest.mark.parametrize("k", [1, 2, 5, 6])
+@pytest.mark.parametrize("T", [1, 3, 40])
+def test_running_mean_matches_a_convolution(k, T):
+    from pedstate.synthetic.annotator import running_mean
+
+    x = np.random.default_rng(T * 10 + k).normal(size=(T, 4))
+    pad = np.pad(x, ((k // 2, k - 1 - k // 2), (0, 0)), mode="edge")
+    ref = np.column_stack([np.convolve(pad[:, j], np.ones(k) / k, mode="valid") for j in range(4)])
+    np.testing.assert_allclose(running_mean(x, k), ref, atol=1e-12)
+
+
+def test_annotated_box_moves_as_a_whole_by_the_stated_amount():
+    from pedstate.synthetic import annotator as A
+
+    T = 20_000
+    h = np.linspace(40, 500, T)
+    extent = np.column_stack([np.full(T, 800.0), 900 - h, 800 + 0.4 * h, np.full(T, 900.0)])
+    box = A.annotate(np.random.default_rng(0), extent)
+    smooth = A.running_mean(extent, A.SMOOTH_FRAMES)
+    np.testing.assert_allclose(box[:, 2] - box[:, 0], smooth[:, 2] - smooth[:, 0], atol=1e-9)  # width kept
+    np.testing.assert_allclose(box[:, [1, 3]], smooth[:, [1, 3]])  # no vertical shift
+    z = (box[:, 0] - smooth[:, 0]) / (A.SHIFT_SCALE * (A.SHIFT_PX + A.SHIFT_PER_HEIGHT * h))
+    assert abs(z.std() - 1) < 0.03 and abs(z.mean()) < 0.03
+
+
+def test_the_annotator_changes_the_boxes_and_nothing_the_pose_estimator_sees(tmp_path, small, monkeypatch):
+    from pedstate.synthetic import annotator
+
+    monkeypatch.setattr(annotator, "annotate", lambda rng, extent: extent.copy())  # the tight box as before
+    plain = generate(tmp_path, num_videos=6, seed=1, progress=False, workers=1)
+    assert plain.name == small.name  # same parameters, same key: compare file by file
+    ours, theirs = _files(small), _files(plain)
+    poses = [k for k in ours if k.startswith("poses/")]
+    assert poses and all(ours[k] == theirs[k] for k in poses)
+    assert any(ours[k] != theirs[k] for k in ours if k.startswith("annotations/"))

@@ -39,9 +39,14 @@ class Camera:
 
 def ego_speed(rng: np.random.Generator, n: int, fps: float) -> np.ndarray:
     """Speed profile (m/s): min-jerk changes between stopped, slow and faster driving with
-    gentle accelerations of 0.5-2 m/s^2. JAAD was filmed mostly while slowing for, waiting at
-    and pulling away from crossings: 48% of its frames are 'decelerating', 32% 'accelerating',
-    14% 'stopped' and only ~6% steady driving, so speed changes dominate here too."""
+    gentle accelerations of 0.5-2 m/s^2.
+
+    JAAD was filmed mostly while slowing for, waiting at and pulling away from crossings: 48% of
+    its frames are 'decelerating', 32% 'accelerating', 14% 'stopped', ~6% steady driving. This
+    profile drives steadily more often (``dataset_stats``' ``ego_actions``). A profile with JAAD's
+    shares and phase lengths was tried and made box-only models transfer worse to JAAD, not
+    better, while the car's speed does not depend on how near the pedestrians are (JAAD's car
+    slows for them): see docs/synthetic.md."""
     def levels(k):
         u = rng.random(k)
         return np.where(u < 0.3, 0.0, np.where(u < 0.85, rng.uniform(1.0, 6.0, k), rng.uniform(6.0, 11.0, k)))

@@ -15,7 +15,7 @@ from dataclasses import dataclass, field
 
 import numpy as np
 
-from pedstate.synthetic import behaviour, camera, detector, occlusion, signals
+from pedstate.synthetic import annotator, behaviour, camera, detector, occlusion, signals
 from pedstate.synthetic.skeleton import Body
 
 FALSE_POSITIVE_TEMPLATE = np.array([
@@ -101,8 +101,10 @@ def simulate_pedestrian(rng, cam, n, fps, p, u_kind, label="pedestrian"):
     hpx = (y1 - y0)[sl]
     margin = np.array([-0.045, -0.01, 0.045, 0.01]) * hpx[:, None]
     jitter = 0.008 * hpx[:, None] * signals.lowfreq_noise(rng, np.arange(T) / fps, 0.1, 1.0, 4, 4)
-    box = np.stack([x0[sl], y0[sl], x1[sl], y1[sl]], 1) + margin + jitter
-    box = np.clip(box, 0, [cam.width - 1, cam.height - 1, cam.width - 1, cam.height - 1])
+    inside = [cam.width - 1, cam.height - 1, cam.width - 1, cam.height - 1]
+    extent = np.clip(np.stack([x0[sl], y0[sl], x1[sl], y1[sl]], 1) + margin + jitter, 0, inside)
+    # the annotator's own draws (a spawned stream): the poses stay those of the same seed without it
+    box = np.clip(annotator.annotate(rng.spawn(1)[0], extent), 0, inside)
     # viewing geometry for the detector's self-occlusion and face visibility
     cam_xy = cam.pos[frames[sl], :2]
     ray = m["coco"][sl, 0, :2] + off[:2] - cam_xy
@@ -113,7 +115,7 @@ def simulate_pedestrian(rng, cam, n, fps, p, u_kind, label="pedestrian"):
     side_view = np.sqrt(np.clip(1 - (bf * ray).sum(1) ** 2, 0, 1))
     far_left = ((np.stack([-bf[:, 1], bf[:, 0]], 1) * ray).sum(1) > 0).astype(float)
     occ = occlusion.sample_occlusion(rng, T, fps)
-    det = detector.detect(rng, uv[sl, :17], box, facing, side_view, far_left, occ.hidden_frac,
+    det = detector.detect(rng, uv[sl, :17], extent, facing, side_view, far_left, occ.hidden_frac,
                           occ.full, detector.sample_quality(rng, p["noise_scale"]))
     lab = m["label"][sl]
     standing = m["a"][sl] < 0.5

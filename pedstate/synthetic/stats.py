@@ -2,7 +2,8 @@
 
 Used by the CLI and the tests to check the generated default against JAAD's own figures
 (DESIGN.md): ~85% walking frames, ~25% of tracks with a walk/stand transition, tracks of tens to
-hundreds of frames, box heights ~30-500 px.
+hundreds of frames, box heights ~30-500 px, and the ego-vehicle actions of annotations_vehicle/
+(JAAD, all frames: 48% decelerating, 32% accelerating, 14% stopped).
 """
 
 from __future__ import annotations
@@ -47,6 +48,7 @@ def dataset_stats(directory) -> dict:
     gestures = 0
     kp_all, det_scores, matched, n_boxes = [], [], 0, 0
     inside = []
+    ego = defaultdict(int)
     videos = sorted((d / "annotations").glob("video_*.xml"))
     for xml in videos:
         root = ET.parse(xml).getroot()
@@ -73,6 +75,8 @@ def dataset_stats(directory) -> dict:
                 lengths.append(len(act))
                 walk += act.count("walking")
                 frames += len(act)
+        for f in ET.parse(d / "annotations_vehicle" / f"{xml.stem}_vehicle.xml").getroot().iter("frame"):
+            ego[f.get("action")] += 1
         dets = json.loads((d / "poses" / "alphapose" / f"{xml.stem}.json").read_text())
         if dets:
             kp = np.array([x["keypoints"] for x in dets], float).reshape(-1, 17, 3)
@@ -99,6 +103,8 @@ def dataset_stats(directory) -> dict:
         "box_height_pct": dict(zip(("p1", "p5", "p50", "p95", "p99"), pct(heights, [1, 5, 50, 95, 99]))),
         "occlusion": {k: occl[k] / max(frames, 1) for k in ("none", "part", "full")},
         "gesture_fraction": gestures / max(frames, 1),
+        "ego_actions": {k: ego[k] / max(sum(ego.values()), 1) for k in ("decelerating", "accelerating", "stopped",
+                                                                         "moving_slow", "moving_fast")},
         "detections": len(det_scores),
         "box_detection_rate": matched / max(n_boxes, 1),
         "low_conf_joint_fraction": float((conf < LOW_CONF).mean()) if len(conf) else 0.0,
