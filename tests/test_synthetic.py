@@ -301,7 +301,7 @@ def test_box_dynamics_matches_a_frame_by_frame_reference(case):
 def test_cli_compares_box_dynamics_with_a_jaad_tree(tmp_path, small):
     # any JAAD-shaped tree will do; the generated one stands in for a JAAD checkout here
     proc = subprocess.run([sys.executable, "-m", "pedstate.synthetic", "--num-videos", "6", "--seed", "1",
-                           "--root", str(small.parent), "--compare", str(small), "--split", "default", "--no-progress"],
+                           "--root", str(small.parent), "--compare", str(small), "--jaad-split", "default", "--no-progress"],
                           cwd=ROOT, capture_output=True, text=True, timeout=300,
                           env={**os.environ, "PEDSTATE_CACHE": str(tmp_path), "PYTHONPATH": str(ROOT)})
     assert proc.returncode == 0, proc.stderr[-2000:]

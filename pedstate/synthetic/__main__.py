@@ -24,7 +24,7 @@ def main(argv=None) -> int:
     ap.add_argument("--workers", type=int, default=None, help="processes (default: one per core from 64 videos)")
     ap.add_argument("--no-progress", action="store_true")
     ap.add_argument("--compare", metavar="JAAD", help="a JAAD checkout: print box dynamics beside its train+val")
-    ap.add_argument("--split", default="high_visibility", help="the JAAD split_ids/ to compare with")
+    ap.add_argument("--jaad-split", default="high_visibility", help="the split_ids/ of --compare to read")
     a = ap.parse_args(argv)
     t0 = time.perf_counter()
     out = generate(a.root, num_videos=a.num_videos, seed=a.seed, progress=not a.no_progress, workers=a.workers)
@@ -35,9 +35,9 @@ def main(argv=None) -> int:
         from pedstate.synthetic.compare import box_dynamics, format_comparison
 
         ours = JaadSource(str(out), subsets={"all": ["train", "val", "test"]}, cache_dir=str(cache)).load()["all"]
-        real = JaadSource(a.compare, split=a.split, subsets={"train+val": ["train", "val"]},
+        real = JaadSource(a.compare, split=a.jaad_split, subsets={"train+val": ["train", "val"]},
                           cache_dir=str(cache)).load()["train+val"]
-        print(f"\nbox dynamics, mean per frame (generated: all {len(ours)} tracks; JAAD {a.split}: "
+        print(f"\nbox dynamics, mean per frame (generated: all {len(ours)} tracks; JAAD {a.jaad_split}: "
               f"{len(real)} train+val tracks)")
         print(format_comparison(box_dynamics(ours), box_dynamics(real)))
     return 0
