@@ -26,7 +26,7 @@ def frame_measures(track: Track) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
     b = track.boxes.astype(np.float64)
     if len(b) < 3:
         return np.zeros((0, len(MEASURES))), np.zeros(0, int), np.zeros(0)
-    w, h = np.maximum(b[:, 2] - b[:, 0], 1.0), np.maximum(b[:, 3] - b[:, 1], 1.0)
+    w, h = np.maximum(b[:, 2] - b[:, 0], 1.0), np.maximum(track.heights.astype(np.float64), 1.0)
     cx = (b[:, 0] + b[:, 2]) / 2
     lw, lh = np.log(w), np.log(h)
     m = np.column_stack([np.abs(np.diff(lw))[1:], np.abs(np.diff(lh))[1:],
