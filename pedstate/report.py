@@ -128,12 +128,13 @@ def bar_row(row: Row, metric: str, name: str, paper: float | None = None) -> dic
     return {"name": name, "mean": mean, "std": std, "paper": paper, "n": len(row.finished)}
 
 
-def pick_split(sweep_dir: str | Path, split: str | None = None) -> str:
-    """``split``, or when None: test, unless no job was tested and some were validated (``sweep=cv``)."""
-    if split is not None:
-        return split
-    jobs = collect(sweep_dir)
-    return "val" if not any(j.scores for j in jobs) and any(j.metrics.get("best_val") for j in jobs) else "test"
+def scored_jobs(sweep_dir: str | Path, split: str | None = None) -> tuple[str, list[Job]]:
+    """The split and the jobs scored on it; None: test, unless no job was tested and some were
+    validated (``sweep=cv``)."""
+    jobs = collect(sweep_dir, split or "test")
+    if split is None and not any(j.scores for j in jobs) and any(j.metrics.get("best_val") for j in jobs):
+        return "val", collect(sweep_dir, "val")
+    return split or "test", jobs
 
 
 def file_name(split: str) -> str:
@@ -143,13 +144,13 @@ def file_name(split: str) -> str:
 def report(sweep_dir: str | Path, plots: bool = True, split: str | None = None) -> str:
     """Write report.md / report.csv (split val: report-val.md / .csv) and return the Markdown."""
     sweep_dir = Path(sweep_dir)
-    split = pick_split(sweep_dir, split)
-    jobs = collect(sweep_dir, split)
+    split, jobs = scored_jobs(sweep_dir, split)
     rows, shared = group_rows(jobs)
     pngs = bar_charts(sweep_dir, jobs, rows, split) if plots else []
     md = markdown(sweep_dir, jobs, rows, shared, pngs, split)
     (sweep_dir / f"{file_name(split)}.md").write_text(md)
     write_csv(sweep_dir / f"{file_name(split)}.csv", rows)
+    print(f"written: {sweep_dir / file_name(split)}.md, .csv", file=sys.stderr)
     return md
 
 
@@ -162,14 +163,11 @@ def main(argv: list[str] | None = None) -> int:
                          "default: test, or val for a sweep that ran no test (sweep=cv)")
     args = ap.parse_args(argv)
     try:
-        split = pick_split(args.sweep_dir, args.split)
-        md = report(args.sweep_dir, plots=not args.no_plots, split=split)
+        md = report(args.sweep_dir, plots=not args.no_plots, split=args.split)
     except FileNotFoundError as err:
         print(f"error: {err}", file=sys.stderr)
         return 2
     print(md)
-    out = Path(args.sweep_dir) / file_name(split)
-    print(f"written: {out}.md, {out}.csv", file=sys.stderr)
     return 0
 
 

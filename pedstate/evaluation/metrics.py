@@ -16,7 +16,7 @@ import torch
 
 from pedstate.evaluation.predict import TrackPrediction
 from pedstate.metrics import frame_metrics
-from pedstate.metrics.frame_metrics import majority_baseline
+from pedstate.metrics.frame_metrics import defined, majority_baseline
 from pedstate.online.hysteresis import Hysteresis
 from pedstate.tracks.track import OCCLUSION
 
@@ -139,23 +139,9 @@ def sliced_metrics(p: np.ndarray, y: np.ndarray, height: np.ndarray, occlusion: 
     return out
 
 
-# What needs frames of a class: without it these are undefined, not 0.
-NEEDS = {1: ("recall", "f1", "balanced_accuracy", "macro_f1"),
-         0: ("standing_recall", "standing_f1", "balanced_accuracy", "macro_f1")}
-
-
 def _metrics(p: np.ndarray, y: np.ndarray, threshold: float) -> dict:
-    """``frame_metrics``, less what a class missing from these frames leaves undefined (listed).
-
-    >>> m = _metrics(np.array([0.9, 0.2]), np.array([1, 1]), 0.5)
-    >>> m["accuracy"], m["undefined"]
-    (0.5, ['standing_recall', 'standing_f1', 'balanced_accuracy', 'macro_f1'])
-    """
-    m = frame_metrics(torch.from_numpy(np.asarray(p, np.float32)), torch.from_numpy(np.asarray(y)), threshold)
-    undefined = list(dict.fromkeys(k for c, keys in NEEDS.items() if not np.any(np.asarray(y) == c) for k in keys))
-    if not undefined:
-        return m
-    return {k: v for k, v in m.items() if k not in undefined} | {"undefined": undefined}
+    """``frame_metrics`` of NumPy arrays, less what a class missing from these frames leaves undefined."""
+    return defined(frame_metrics(torch.from_numpy(np.asarray(p, np.float32)), torch.from_numpy(np.asarray(y)), threshold))
 
 
 def scored_frames(preds: list[TrackPrediction]) -> dict[str, np.ndarray]:
@@ -192,7 +178,7 @@ def evaluate_predictions(preds: list[TrackPrediction], majority_class: int = 1, 
         "tracks": len(preds),
         "frames_predicted": int(sum(len(pr.p_walking) for pr in preds)),
         "metrics": _metrics(f["p"], f["y"], threshold),
-        "majority_baseline": majority_baseline(torch.from_numpy(f["y"]), majority_class),
+        "majority_baseline": defined(majority_baseline(torch.from_numpy(f["y"]), majority_class)),
         "confusion_matrix": {"rows_truth_cols_predicted": ["standing", "walking"],
                              "counts": confusion_matrix(f["p"], f["y"], threshold)},
         "ece": expected_calibration_error(f["p"], f["y"], bins),

@@ -16,6 +16,7 @@ import torch
 from pedstate.evaluation.metrics import evaluate_predictions, scored_frames
 from pedstate.evaluation.predict import TrackPrediction, predict_features
 from pedstate.metrics import frame_metrics
+from pedstate.metrics.frame_metrics import defined
 
 log = logging.getLogger(__name__)
 
@@ -59,7 +60,7 @@ def score_features(net, tracks, batch_size: int = 64) -> dict:
     probs = predict_features(net, [t.features for t in tracks], batch_size)
     p, y = np.concatenate(probs), np.concatenate([np.asarray(t.labels) for t in tracks])
     keep = y >= 0
-    return frame_metrics(torch.from_numpy(p[keep].astype(np.float32)), torch.from_numpy(y[keep].astype(np.int64)))
+    return defined(frame_metrics(torch.from_numpy(p[keep].astype(np.float32)), torch.from_numpy(y[keep].astype(np.int64))))
 
 
 def after_training(net, dm, out_dir: Path, loggers=(), step: int = 0, plots: bool = True) -> dict:

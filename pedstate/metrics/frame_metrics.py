@@ -37,6 +37,31 @@ def frame_metrics(p_walking: torch.Tensor, target: torch.Tensor, threshold: floa
     return out
 
 
+# What needs frames of a class: without it these are undefined, not 0.
+RANKING = ("auroc", "average_precision")
+NEEDS = {1: ("recall", "f1", "balanced_accuracy", "macro_f1", *RANKING),
+         0: ("standing_recall", "standing_f1", "balanced_accuracy", "macro_f1", *RANKING)}
+
+
+def defined(metrics: dict) -> dict:
+    """``frame_metrics`` less what a class missing from the frames leaves undefined (a 0 there
+    would read as a score), those names listed under "undefined".
+
+    Example:
+        >>> m = defined(frame_metrics(torch.tensor([0.9, 0.2]), torch.tensor([1, 1])))
+        >>> m["accuracy"], m["undefined"]
+        (0.5, ['standing_recall', 'standing_f1', 'balanced_accuracy', 'macro_f1', 'auroc', 'average_precision'])
+    """
+    if not metrics.get("frames"):
+        return metrics
+    fraction = metrics["walking_fraction"]
+    missing = [c for c, gone in ((1, fraction == 0.0), (0, fraction == 1.0)) if gone]
+    undefined = list(dict.fromkeys(k for c in missing for k in NEEDS[c]))
+    if not undefined:
+        return metrics
+    return {k: v for k, v in metrics.items() if k not in undefined} | {"undefined": undefined}
+
+
 class FrameMetrics(Metric):
     """Accumulates walking probabilities of labelled real frames across batches (and processes).
 

@@ -16,6 +16,7 @@ from omegaconf import DictConfig, OmegaConf
 from pedstate.data import PoseDataModule
 from pedstate.evaluation.protocol import after_training as evaluate_after_training, score_features
 from pedstate.evaluation.status import recorded
+from pedstate.metrics.frame_metrics import defined
 from pedstate.tracks.errors import InputError
 from pedstate.training.checkpoint import load_checkpoint
 from pedstate.training.module import MotionStateModule
@@ -107,8 +108,8 @@ def train(cfg: DictConfig, overrides: list[str] = ()) -> float | None:
                "best_val": best_validation(ckpt, dm) if trainer.is_global_zero else {}}
     if cfg.test:
         trainer.test(module, datamodule=dm, ckpt_path=best or None, weights_only=True)
-        metrics["test"] = module.last_metrics["test"]
-        metrics["majority_baseline"] = module.test_baseline
+        metrics["test"] = defined(module.last_metrics["test"])
+        metrics["majority_baseline"] = defined(module.test_baseline)
         if trainer.is_global_zero:  # extra test metrics + plots, also to TensorBoard (pedstate.evaluation)
             metrics["evaluation"] = evaluate_after_training(module.net, dm, out, loggers, trainer.global_step,
                                                             plots=cfg.get("plots", True))
@@ -118,6 +119,9 @@ def train(cfg: DictConfig, overrides: list[str] = ()) -> float | None:
         log.info("metrics: %s", out / "metrics.json")
         log.info("TensorBoard: tensorboard --logdir %s", out)
     name = cfg.objective.removeprefix("val/")
+    if name in metrics["best_val"].get("undefined", ()):
+        log.warning("objective %s undefined: the validation frames hold one class only", name)
+        return None
     objective = metrics["best_val"].get(name, metrics["val"].get(name))
     return None if objective is None or math.isnan(objective) else float(objective)
 
@@ -146,7 +150,7 @@ def log_hparams(loggers, cfg: DictConfig, metrics: dict) -> None:
         "scheduler": (cfg.scheduler.factory or {}).get("_target_", "none").rsplit(".", 1)[-1],
         "seed": cfg.seed, "data": cfg.data._target_.rsplit(".", 1)[-1],
     }  # fmt: skip
-    final = {f"hparams/test_{k}": v for k, v in metrics.get("test", {}).items()}
+    final = {f"hparams/test_{k}": v for k, v in metrics.get("test", {}).items() if isinstance(v, float)}
     for logger in loggers:
         if hasattr(logger, "log_hyperparams"):
             logger.log_hyperparams(params, metrics=final) if final else logger.log_hyperparams(params)
