@@ -34,6 +34,8 @@ def check_run_dir(run: Path) -> dict:
     assert metrics["best_val"]["balanced_accuracy"] == pytest.approx(float(kept), abs=1e-5)
     assert 0 <= metrics["best_val"]["standing_recall"] <= 1 and metrics["best_val"]["frames"] > 0
     assert metrics["test"]["frames"] == metrics["majority_baseline"]["frames"] > 0
+    last = torch.load(run / "checkpoints" / "last.ckpt", weights_only=True)
+    assert last["epoch"] == metrics["epochs"] - 1  # the last epoch's, whether or not it was the best
     return metrics
 
 

@@ -5,7 +5,14 @@ model_checkpoint:
   auto_insert_metric_name: false
   monitor: val/balanced_accuracy
   mode: max
-  save_last: true
+# Every epoch's end, replacing the one before (ModelCheckpoint's own save_last writes only when a
+# best checkpoint is written, so it would lag behind a run whose validation stops improving).
+last_checkpoint:
+  _target_: lightning.pytorch.callbacks.ModelCheckpoint
+  dirpath: ${paths.output_dir}/checkpoints
+  filename: last
+  save_top_k: 1
+  enable_version_counter: false
 lr_monitor:
   _target_: lightning.pytorch.callbacks.LearningRateMonitor
   logging_interval: step
