@@ -5,7 +5,8 @@ one row per configuration (its overrides, seed and CV fold excluded), mean ± st
 and folds of each test metric, finished and failed jobs; for the feature ablation also the
 paper's Table III layout with the paper's numbers alongside, and a bar chart. ``--split val``
 scores each job's best checkpoint on its validation subset instead: what settings are chosen
-on (``sweep=cv`` is cross-validation by video), never the test set.
+on (``sweep=cv`` is cross-validation by video), never the test set. The best of many epochs on
+the same frames flatters; ``--split last`` scores each job's last epoch there, no epoch chosen.
 """
 
 from __future__ import annotations
@@ -20,7 +21,7 @@ from omegaconf import OmegaConf
 
 from pedstate.evaluation.aggregate import (METRICS, TABLE_III, Row, ablation_order, baseline, fmt, group_rows,
                                            is_ablation)
-from pedstate.evaluation.jobs import Job, collect
+from pedstate.evaluation.jobs import SCORED, SPLITS, Job, collect
 
 
 def data_name(sweep_dir: Path, jobs: list[Job]) -> str:
@@ -40,7 +41,7 @@ def markdown(sweep_dir: Path, jobs: list[Job], rows: list[Row], shared: dict, pl
              split: str = "test") -> str:
     done = sum(j.finished for j in jobs)
     data = data_name(sweep_dir, jobs)
-    scored = "Test metrics" if split == "test" else "Validation metrics of each job's best checkpoint"
+    scored = SCORED[split]
     lines = [f"# Sweep report: {sweep_dir.name}", "",
              f"Data: {data}. Jobs: {len(jobs)} ({done} finished, {len(jobs) - done} failed)."
              + (f" Shared overrides: `{' '.join(f'{k}={v}' for k, v in shared.items())}`." if shared else ""),
@@ -93,10 +94,11 @@ def bar_charts(sweep_dir: Path, jobs: list[Job], rows: list[Row], split: str = "
         return []
     from pedstate.evaluation.plots import bars_figure, save
 
-    if split == "val":
+    if split != "test":
         bars = [bar_row(r, "balanced_accuracy", short_label(r)) for r in rows]
-        fig = bars_figure(bars, "balanced_accuracy", f"{sweep_dir.name} (validation)", 0.5, "chance / majority")
-        return [str(save(fig, sweep_dir / "plots" / "balanced_accuracy_val.png"))]
+        title = f"{sweep_dir.name} (validation, {'best' if split == 'val' else 'last'} epoch)"
+        fig = bars_figure(bars, "balanced_accuracy", title, 0.5, "chance / majority")
+        return [str(save(fig, sweep_dir / "plots" / f"balanced_accuracy_{split}.png"))]
     if is_ablation(rows):
         ordered = ablation_order(rows)
         bars = [bar_row(r, "accuracy", *TABLE_III[r.settings["features"]]) for r in ordered]
@@ -138,11 +140,11 @@ def scored_jobs(sweep_dir: str | Path, split: str | None = None) -> tuple[str, l
 
 
 def file_name(split: str) -> str:
-    return "report" if split == "test" else "report-val"
+    return "report" if split == "test" else f"report-{split}"
 
 
 def report(sweep_dir: str | Path, plots: bool = True, split: str | None = None) -> str:
-    """Write report.md / report.csv (split val: report-val.md / .csv) and return the Markdown."""
+    """Write report.md / report.csv (other splits: report-<split>.md / .csv) and return the Markdown."""
     sweep_dir = Path(sweep_dir)
     split, jobs = scored_jobs(sweep_dir, split)
     rows, shared = group_rows(jobs)
@@ -158,8 +160,9 @@ def main(argv: list[str] | None = None) -> int:
     ap = argparse.ArgumentParser(prog="python -m pedstate.report", description=__doc__.split("\n\n")[0])
     ap.add_argument("sweep_dir", help="a multirun directory, e.g. outputs/train/multiruns/<time>_ablation_<pid>")
     ap.add_argument("--no-plots", action="store_true", help="skip the bar chart")
-    ap.add_argument("--split", choices=["test", "val"], default=None,
+    ap.add_argument("--split", choices=list(SPLITS), default=None,
                     help="val: the best checkpoints' validation metrics (choose settings on these); "
+                         "last: the last epochs' (no epoch chosen on the validation frames); "
                          "default: test, or val for a sweep that ran no test (sweep=cv)")
     args = ap.parse_args(argv)
     try:

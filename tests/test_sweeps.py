@@ -137,6 +137,9 @@ def test_cv_sweep_validates_on_every_training_video_once_and_never_tests(tmp_pat
     row = next(iter(read_csv(sweep, "report-val.csv").values()))
     mean = sum(m["best_val"]["balanced_accuracy"] for m in jobs) / 2
     assert float(row["balanced_accuracy_mean"]) == pytest.approx(mean, abs=1e-6)
+    assert "Validation metrics of each job's last epoch" in report(sweep, plots=False, split="last")
+    row = next(iter(read_csv(sweep, "report-last.csv").values()))  # no epoch chosen on the held-out videos
+    assert float(row["balanced_accuracy_mean"]) == pytest.approx(sum(m["val"]["balanced_accuracy"] for m in jobs) / 2)
     assert "finished without test metrics (test=false?)" in report(sweep, plots=False, split="test")
 
 

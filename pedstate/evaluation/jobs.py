@@ -17,8 +17,11 @@ from omegaconf import OmegaConf
 from pedstate.evaluation.status import read_status
 
 FINISHED = "completed"
-# what a report scores: a job's test metrics, or its best checkpoint's on the validation subset
-SPLITS = {"test": "test", "val": "best_val"}
+# what a report scores: a job's test metrics, its best checkpoint's on the validation subset, or
+# its last epoch's there (no epoch chosen on those frames, so not flattered by that choice)
+SPLITS = {"test": "test", "val": "best_val", "last": "val"}
+SCORED = {"test": "Test metrics", "val": "Validation metrics of each job's best checkpoint",
+          "last": "Validation metrics of each job's last epoch"}
 
 
 @dataclass

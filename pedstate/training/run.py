@@ -104,7 +104,7 @@ def train(cfg: DictConfig, overrides: list[str] = ()) -> float | None:
     best = ckpt.best_model_path if ckpt else ""
     metrics = {"run_dir": str(out), "best_checkpoint": best, "epochs": trainer.current_epoch,
                # the last epoch's validation metrics, and every one of the best checkpoint's
-               "val": {k[4:]: float(v) for k, v in trainer.callback_metrics.items() if k.startswith("val/")},
+               "val": defined({k[4:]: float(v) for k, v in trainer.callback_metrics.items() if k.startswith("val/")}),
                "best_val": best_validation(ckpt, dm) if trainer.is_global_zero else {}}
     if cfg.test:
         trainer.test(module, datamodule=dm, ckpt_path=best or None, weights_only=True)
