@@ -132,16 +132,17 @@ def sliced_metrics(p: np.ndarray, y: np.ndarray, height: np.ndarray, occlusion: 
     out: dict[str, dict] = {"height": {}, "occlusion": {}}
     for i, name in enumerate(height_bin_names(height_edges)):
         if np.any(hbin == i):
-            out["height"][name] = _metrics(p[hbin == i], y[hbin == i], threshold)
+            out["height"][name] = array_metrics(p[hbin == i], y[hbin == i], threshold)
     for name, level in OCCLUSION.items():
         if np.any(occlusion == level):
-            out["occlusion"][name] = _metrics(p[occlusion == level], y[occlusion == level], threshold)
+            out["occlusion"][name] = array_metrics(p[occlusion == level], y[occlusion == level], threshold)
     return out
 
 
-def _metrics(p: np.ndarray, y: np.ndarray, threshold: float) -> dict:
+def array_metrics(p: np.ndarray, y: np.ndarray, threshold: float = 0.5) -> dict:
     """``frame_metrics`` of NumPy arrays, less what a class missing from these frames leaves undefined."""
-    return defined(frame_metrics(torch.from_numpy(np.asarray(p, np.float32)), torch.from_numpy(np.asarray(y)), threshold))
+    p, y = torch.from_numpy(np.asarray(p, np.float32)), torch.from_numpy(np.asarray(y))
+    return defined(frame_metrics(p, y, threshold))
 
 
 def scored_frames(preds: list[TrackPrediction]) -> dict[str, np.ndarray]:
@@ -161,7 +162,7 @@ def state_metrics(preds: list[TrackPrediction], hysteresis: Hysteresis) -> dict:
     """Frame metrics, flicker and transition latency of the states ``hysteresis`` gives each track."""
     states = [replace(pr, p_walking=hysteresis.track(pr.p_walking).astype(np.float64)) for pr in preds]
     f = scored_frames(states)
-    m = _metrics(f["p"], f["y"], 0.5)
+    m = array_metrics(f["p"], f["y"], 0.5)
     return {"enter": hysteresis.enter, "leave": hysteresis.leave,
             "metrics": {k: v for k, v in m.items() if k not in ("auroc", "average_precision")},
             "transition_latency_frames": transition_latency(states), "flicker": flicker(states)}
@@ -177,7 +178,7 @@ def evaluate_predictions(preds: list[TrackPrediction], majority_class: int = 1, 
     return {
         "tracks": len(preds),
         "frames_predicted": int(sum(len(pr.p_walking) for pr in preds)),
-        "metrics": _metrics(f["p"], f["y"], threshold),
+        "metrics": array_metrics(f["p"], f["y"], threshold),
         "majority_baseline": defined(majority_baseline(torch.from_numpy(f["y"]), majority_class)),
         "confusion_matrix": {"rows_truth_cols_predicted": ["standing", "walking"],
                              "counts": confusion_matrix(f["p"], f["y"], threshold)},

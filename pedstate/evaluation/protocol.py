@@ -11,12 +11,9 @@ import logging
 from pathlib import Path
 
 import numpy as np
-import torch
 
-from pedstate.evaluation.metrics import evaluate_predictions, scored_frames
+from pedstate.evaluation.metrics import array_metrics, evaluate_predictions, scored_frames
 from pedstate.evaluation.predict import TrackPrediction, predict_features
-from pedstate.metrics import frame_metrics
-from pedstate.metrics.frame_metrics import defined
 
 log = logging.getLogger(__name__)
 
@@ -56,11 +53,11 @@ def evaluate(preds: list[TrackPrediction], out_dir: Path, majority_class: int = 
 
 
 def score_features(net, tracks, batch_size: int = 64) -> dict:
-    """``frame_metrics`` of ``net`` on featurised tracks (e.g. the best checkpoint on a run's val tracks)."""
+    """``array_metrics`` of ``net`` on featurised tracks (e.g. the best checkpoint on a run's val tracks)."""
     probs = predict_features(net, [t.features for t in tracks], batch_size)
     p, y = np.concatenate(probs), np.concatenate([np.asarray(t.labels) for t in tracks])
     keep = y >= 0
-    return defined(frame_metrics(torch.from_numpy(p[keep].astype(np.float32)), torch.from_numpy(y[keep].astype(np.int64))))
+    return array_metrics(p[keep], y[keep].astype(np.int64))
 
 
 def after_training(net, dm, out_dir: Path, loggers=(), step: int = 0, plots: bool = True) -> dict:
