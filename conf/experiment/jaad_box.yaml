@@ -17,6 +17,9 @@
 # Scored at each fold's last epoch instead (report --split last) it gives 0.799 +- 0.051, and 20 or
 # 30 epochs 0.816 +- 0.047; but 20 epochs scored 0.783 / 0.758 on the test frames (seeds 0 / 1)
 # against 0.797 / 0.802 for 80, so 80 stayed: the folds' spread is as large as these differences.
+# Standing recall falls late in long tracks (test: 0.24 beyond frame 256, 0.86 in the first 16),
+# while training sees 64-frame windows; 256-frame windows (loader.max_len=256 loader.batch_size=8,
+# as many updates an epoch) gave no gain in the CV: best epoch 0.844 +- 0.036, last 0.802 +- 0.026.
 defaults:
   - jaad_paper
   - override /features: box
