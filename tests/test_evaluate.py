@@ -157,6 +157,28 @@ def test_slices_partition_the_frames_and_match_frame_metrics(seed):
     assert HEIGHT_BINS[0] == 0 and HEIGHT_BINS[-1] == float("inf")
 
 
+def test_slices_figure_draws_each_slice_metric_and_no_bar_where_undefined():
+    pytest.importorskip("matplotlib")
+    from pedstate.evaluation.plots import slices_figure
+
+    rng = np.random.default_rng(0)
+    y = rng.integers(0, 2, 400)
+    h = np.where(np.arange(400) < 100, 40.0, 150.0)
+    y[:100] = 1  # the <50px slice holds walkers only: its standing recall and AUROC are undefined
+    occ = np.zeros(400, np.int64)
+    slices = sliced_metrics(np.clip(y * 0.6 + rng.random(400) * 0.5, 0, 1), y, h, occ)
+    fig = slices_figure(slices)
+    height_ax, occlusion_ax = fig.axes
+    heights = [b.get_height() for b in height_ax.patches]  # per metric, one bar per slice
+    names = list(slices["height"])
+    for j, key in enumerate(("recall", "standing_recall", "auroc")):
+        for i, name in enumerate(names):
+            drawn, want = heights[j * len(names) + i], slices["height"][name].get(key, np.nan)
+            assert (np.isnan(drawn) and np.isnan(want)) or drawn == pytest.approx(want), (key, name)
+    assert "standing_recall" in slices["height"]["<50px"]["undefined"]
+    assert len(occlusion_ax.patches) == 3 * len(slices["occlusion"])
+
+
 @pytest.mark.parametrize("present", [0, 1])
 def test_one_class_leaves_the_other_class_metrics_undefined_not_zero(present):
     rng = np.random.default_rng(present)
@@ -238,7 +260,7 @@ def test_evaluate_cli_reproduces_the_training_test(trained):
             assert sliced[group][name] == pytest.approx(m, abs=1e-5), (group, name)
     assert sum(map(sum, ev["confusion_matrix"]["counts"])) == ev["metrics"]["frames"]
     assert {Path(p).name for p in ev["plots"]} == {"confusion_matrix.png", "pr_curve.png", "reliability.png",
-                                                    "timelines.png"}
+                                                    "timelines.png", "slices.png"}
     assert all(Path(p).stat().st_size > 10_000 for p in ev["plots"])
     assert "balanced accuracy" in proc.stderr + proc.stdout
 
@@ -251,7 +273,7 @@ def test_training_run_logs_figures_to_tensorboard(trained):
     tags = set()
     for events in (run / "tensorboard").glob("events.out.tfevents.*"):
         tags |= set(EventAccumulator(str(events)).Reload().Tags()["images"])
-    assert {"test/confusion_matrix", "test/pr_curve", "test/reliability", "test/timelines"} <= tags
+    assert {"test/confusion_matrix", "test/pr_curve", "test/reliability", "test/timelines", "test/slices"} <= tags
     status = json.loads((run / "status.json").read_text())
     assert status["status"] == "completed"
 

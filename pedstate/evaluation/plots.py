@@ -119,6 +119,33 @@ def timelines_figure(preds: list[TrackPrediction], n: int = 6, threshold: float 
     return fig
 
 
+def slices_figure(slices: dict, threshold: float = 0.5):
+    """Walking recall, standing recall and AUROC per slice (``evaluate``'s "slices": box height,
+    occlusion): where a model can be trusted. A metric a slice leaves undefined has no bar."""
+    groups = [(g, v) for g, v in slices.items() if v]
+    fig = _figure(4.2 * max(1, len(groups)), 4.2)
+    bars = (("recall", "walking recall", WALK_COLOR), ("standing_recall", "standing recall", STAND_COLOR),
+            ("auroc", "AUROC", "#555555"))
+    for i, (group, by_name) in enumerate(groups):
+        ax = fig.add_subplot(1, len(groups), i + 1, sharey=fig.axes[0] if i else None)
+        x = np.arange(len(by_name))
+        for j, (key, label, color) in enumerate(bars):
+            v = np.array([m.get(key, np.nan) for m in by_name.values()], np.float64)
+            b = ax.bar(x + (j - 1) * 0.27, v, 0.27, color=color, label=label)
+            ax.bar_label(b, [f"{a:.2f}" if np.isfinite(a) else "" for a in v], padding=1, fontsize=6)
+        ticks = [f"{name}\n{int(m['frames'])} frames\n{1 - m['walking_fraction']:.0%} standing"
+                 for name, m in by_name.items()]
+        ax.set_xticks(x, ticks, fontsize=7)
+        ax.set_title(f"by {group.replace('_', ' ')}", fontsize=9)
+        ax.set_ylim(0, 1.08)
+        ax.grid(axis="y", alpha=0.3)
+    if groups:
+        fig.legend(*fig.axes[0].get_legend_handles_labels(), loc="outside lower center", ncol=3, fontsize=8,
+                   frameon=False)
+    fig.suptitle(f"Scored frames by slice (threshold {threshold:g})", fontsize=10)
+    return fig
+
+
 def bars_figure(rows: list[dict], metric: str, title: str, baseline: float | None = None,
                 baseline_name: str = "baseline"):
     """rows: {"name", "mean", "std", "paper" (or None), "n"} per configuration."""

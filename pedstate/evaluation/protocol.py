@@ -32,7 +32,7 @@ def write_plots(preds: list[TrackPrediction], result: dict, plot_dir: Path, logg
         "pr_curve": plots.pr_figure(f["p"], f["y"]),
         "reliability": plots.reliability_figure(f["p"], f["y"], result["ece"]),
         "timelines": plots.timelines_figure(preds, timelines, result["threshold"]),
-    }
+    } | ({"slices": plots.slices_figure(result["slices"], result["threshold"])} if result.get("slices") else {})
     paths = [str(plots.save(fig, plot_dir / f"{name}.png")) for name, fig in figures.items()]
     writers = [lg.experiment for lg in loggers if type(lg).__name__ == "TensorBoardLogger"]
     for writer in writers:
