@@ -74,6 +74,25 @@ def test_holdout_is_every_nth_sorted_video(tmp_path):
         JaadSource(str(root), subsets={"train": ["train"]}, holdout_every=5, holdout_fold=5)
 
 
+@pytest.mark.parametrize("holdout", [None, 5])
+def test_train_fraction_keeps_a_nested_share_of_the_train_videos_only(tmp_path, holdout):
+    videos = [f"video_{i:04d}" for i in range(1, 41)]
+    root = write_tree(tmp_path / "J", videos, splits={"default": {"train": videos[:30], "test": videos[30:]}})
+    subsets = {"train": ["train"], "test": ["test"]}
+    full = JaadSource(str(root), subsets=subsets, holdout_every=holdout).videos()
+    parts = {f: JaadSource(str(root), subsets=subsets, holdout_every=holdout, train_fraction=f).videos()
+             for f in (0.1, 0.25, 0.5, 1.0)}
+    assert parts[1.0] == full
+    for f, part in parts.items():
+        assert len(part["train"]) == max(1, round(f * len(full["train"])))
+        assert set(part["train"]) <= set(full["train"])
+        assert {k: v for k, v in part.items() if k != "train"} == {k: v for k, v in full.items() if k != "train"}
+    assert set(parts[0.1]["train"]) < set(parts[0.25]["train"]) < set(parts[0.5]["train"])
+    assert parts[0.5]["train"] != sorted(full["train"])[:len(parts[0.5]["train"])]  # a shuffle, not the first names
+    with pytest.raises(ValueError, match="train_fraction must be in"):
+        JaadSource(str(root), train_fraction=0.0)
+
+
 def test_ego_and_filters(tmp_path):
     root = write_tree(tmp_path / "J", boxes="".join(box(f, occlusion="full" if f == 2 else "none", h=50 if f == 3 else 100)
                                                     for f in range(10)))

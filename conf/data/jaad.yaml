@@ -10,6 +10,8 @@ subsets: null
 holdout_every: null
 # which of those N interleaved groups is held out: 0..N-1 (null = N-1); sweep=cv sweeps it
 holdout_fold: null
+# train on this share of the train videos (a fixed, nested choice): e.g. -m data.train_fraction=0.25,0.5,1
+train_fraction: 1.0
 # pose-estimator output, one entry per video (docs/data.md); null = no poses (features=box)
 poses: null
 pose_format: alphapose  # alphapose | openpose | coco

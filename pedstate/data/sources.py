@@ -40,6 +40,8 @@ class JaadSource:
         min_height: frames with a box lower than this (pixels) are neither trained nor scored.
         require_pose: frames without a matched pose are neither trained nor scored (e.g. to score
             only the frames a pose sample covers); by default they count, with a missing pose.
+        train_fraction: keep this share of the train subset's videos (after any hold-out), the
+            same ones for a given share and each share's within every larger one: a learning curve.
         min_iou: box overlap needed to attach a pose to a track.
         strict: raise on bad entries; False counts and logs skips instead.
         cache_dir: where parsed annotations are cached (None: no cache).
@@ -48,7 +50,8 @@ class JaadSource:
     def __init__(self, root: str, split: str = "default", subsets: dict | None = None,
                  holdout_every: int | None = None, holdout_fold: int | None = None, poses: str | None = None, pose_format: str = "alphapose",
                  max_occlusion: str = "part", min_height: float = 0.0, min_iou: float = 0.3,
-                 strict: bool = True, cache_dir: str | None = None, require_pose: bool = False):
+                 strict: bool = True, cache_dir: str | None = None, require_pose: bool = False,
+                 train_fraction: float = 1.0):
         self.root = Path(root)
         self.split = split
         self.subsets = {k: list(v) for k, v in (subsets or {"train": ["train"], "val": ["val"], "test": ["test"]}).items()}
@@ -58,6 +61,10 @@ class JaadSource:
         if holdout_fold is not None and not (holdout_every and 0 <= holdout_fold < holdout_every):
             raise ValueError(f"data.holdout_fold must be in 0..data.holdout_every-1 (got holdout_fold={holdout_fold}, "
                              f"holdout_every={holdout_every})")
+        if not 0.0 < train_fraction <= 1.0 or (train_fraction < 1.0 and "train" not in self.subsets):
+            raise ValueError(f"data.train_fraction must be in (0, 1] and needs a train subset (got {train_fraction}, "
+                             f"subsets={list(self.subsets)})")
+        self.train_fraction = train_fraction
         self.holdout_every = holdout_every
         self.holdout_fold = holdout_every - 1 if holdout_every and holdout_fold is None else holdout_fold
         self.poses = Path(poses) if poses else None
@@ -76,6 +83,11 @@ class JaadSource:
             n, k = self.holdout_every, self.holdout_fold
             out["val"] = train[k::n]
             out["train"] = [v for i, v in enumerate(train) if i % n != k]
+        if self.train_fraction < 1.0:  # a fixed shuffle's prefix: nested across fractions
+            train = sorted(out["train"])
+            order = np.random.default_rng(0).permutation(len(train))
+            keep = {train[i] for i in order[:max(1, round(self.train_fraction * len(train)))]}
+            out["train"] = [v for v in out["train"] if v in keep]
         for name, vids in out.items():
             missing = [v for v in vids if not (self.root / "annotations" / f"{v}.xml").is_file()]
             if missing and self.strict:
