@@ -89,6 +89,12 @@ def test_train_fraction_keeps_a_nested_share_of_the_train_videos_only(tmp_path, 
         assert {k: v for k, v in part.items() if k != "train"} == {k: v for k, v in full.items() if k != "train"}
     assert set(parts[0.1]["train"]) < set(parts[0.25]["train"]) < set(parts[0.5]["train"])
     assert parts[0.5]["train"] != sorted(full["train"])[:len(parts[0.5]["train"])]  # a shuffle, not the first names
+    cache = tmp_path / "cache"
+    loaded = {f: JaadSource(str(root), subsets=subsets, holdout_every=holdout, train_fraction=f,
+                            cache_dir=str(cache)).load() for f in (0.25, 1.0)}
+    for f, data in loaded.items():
+        assert {t.video for t in data["train"]} == set(parts[f]["train"])
+    assert len(list((cache / "jaad").glob("*.npz"))) == 1  # one parse serves every share
     with pytest.raises(ValueError, match="train_fraction must be in"):
         JaadSource(str(root), train_fraction=0.0)
 

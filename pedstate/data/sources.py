@@ -75,19 +75,15 @@ class JaadSource:
         self.min_height, self.min_iou, self.strict, self.require_pose = min_height, min_iou, strict, require_pose
         self.cache_dir = Path(cache_dir) / "jaad" if cache_dir else None
 
-    def videos(self) -> dict[str, list[str]]:
-        """Subset -> video names, hold-out applied; videos without an annotation file fail or are skipped."""
+    def videos(self, train_share: bool = True) -> dict[str, list[str]]:
+        """Subset -> video names, hold-out (and ``train_fraction`` unless train_share is False) applied;
+        videos without an annotation file fail or are skipped."""
         out = {name: [v for f in files for v in read_split(self.root, self.split, f)] for name, files in self.subsets.items()}
         if self.holdout_every:
             train = sorted(out["train"])
             n, k = self.holdout_every, self.holdout_fold
             out["val"] = train[k::n]
             out["train"] = [v for i, v in enumerate(train) if i % n != k]
-        if self.train_fraction < 1.0:  # a fixed shuffle's prefix: nested across fractions
-            train = sorted(out["train"])
-            order = np.random.default_rng(0).permutation(len(train))
-            keep = {train[i] for i in order[:max(1, round(self.train_fraction * len(train)))]}
-            out["train"] = [v for v in out["train"] if v in keep]
         for name, vids in out.items():
             missing = [v for v in vids if not (self.root / "annotations" / f"{v}.xml").is_file()]
             if missing and self.strict:
@@ -97,18 +93,29 @@ class JaadSource:
             if missing:
                 log.warning("%s: skipping %d video(s) with no annotation file: %s", name, len(missing), missing[:5])
                 out[name] = [v for v in vids if v not in set(missing)]
-        return out
+        return self.train_share(out) if train_share else out
+
+    def train_share(self, subsets: dict[str, list[str]]) -> dict[str, list[str]]:
+        """``subsets`` with ``train_fraction`` of its train videos: a fixed shuffle's prefix, nested across fractions."""
+        if self.train_fraction == 1.0:
+            return subsets
+        train = sorted(subsets["train"])
+        order = np.random.default_rng(0).permutation(len(train))
+        keep = {train[i] for i in order[:max(1, round(self.train_fraction * len(train)))]}
+        return subsets | {"train": [v for v in subsets["train"] if v in keep]}
 
     def load(self) -> dict[str, list[Track]]:
         if not (self.root / "annotations").is_dir():
             raise InputError(self.root, "annotations/", "no annotation directory",
                              "data.root must point at a JAAD checkout (holding annotations/ and split_ids/)")
-        subsets = self.videos()
-        videos = sorted({v for vids in subsets.values() for v in vids})
-        tracks, skipped = read_videos(self.root, videos, strict=self.strict, cache_dir=self.cache_dir)
+        listed = self.videos(train_share=False)  # parsed whole: every train_fraction reuses one cache entry
+        subsets = self.train_share(listed)
+        parsed = sorted({v for vids in listed.values() for v in vids})
+        tracks, skipped = read_videos(self.root, parsed, strict=self.strict, cache_dir=self.cache_dir)
         if any(skipped.values()):
             log.warning("annotations: skipped %s (data.strict=false)", skipped)
-        by_video: dict[str, list[Track]] = {v: [] for v in videos}
+        by_video: dict[str, list[Track]] = {v: [] for v in sorted({v for vids in subsets.values() for v in vids})}
+        tracks = [t for t in tracks if t.video in by_video]
         for t in tracks:
             by_video[t.video].append(t)
         if self.poses is not None:
