@@ -98,7 +98,7 @@ def test_sigkill_mid_epoch_is_reported_died_and_resumes_exactly(cache, reference
     status = read_status(tmp_path)
     assert status["status"] == "died" and str(status["pid"]) in status["error"]
     epoch, done = batches_done(tmp_path / "checkpoints" / "last.ckpt")
-    assert epoch == 0 and done > 20  # the end of epoch 0
+    assert epoch == 0 and done >= 15  # the end of epoch 0 (~20 batches, by the windows drawn), not epoch 1's batch 20
     resumed = run_cli("pedstate.train", f"resume={tmp_path}", cache=cache)
     assert "ended without recording its end" in resumed.stdout + resumed.stderr  # said, then resumed
     assert_same_run(metrics(tmp_path), reference)

@@ -193,7 +193,8 @@ def test_stats_like_jaad(medium_stats):
     s = medium_stats
     assert 0.75 <= s["walking_fraction"] <= 0.92
     assert 0.1 <= s["transition_track_fraction"] <= 0.4
-    assert s["box_height_pct"]["p1"] < 50 and s["box_height_pct"]["p99"] > 400
+    # a 24-video sample: the default 960 videos give p1 38 px, JAAD 37 (docs/synthetic.md)
+    assert s["box_height_pct"]["p1"] < 60 and s["box_height_pct"]["p99"] > 400
     assert 20 <= s["box_height_pct"]["p1"] and s["box_height_pct"]["p99"] < 700
     assert s["track_length_pct"]["min"] >= 15 and s["short_track_fraction"] > 0.05
     assert s["track_length_pct"]["max"] > 200
@@ -249,6 +250,21 @@ def test_skeleton_is_upright_and_walks():
         assert np.corrcoef(leg, arm)[0, 1] < -0.3
     s = simulate_person(rng, 90, 30.0, body, 1.3, 0.0, (0.0, 5.0), "stand")
     assert np.ptp(s["coco"][:, J["l_ankle"], 0]) < 0.3 and (s["label"] == 0).all()
+
+
+def test_body_proportions_vary_as_documented():
+    rng = np.random.default_rng(0)
+    bodies = [skeleton.Body.sample(rng, 1.75) for _ in range(400)]
+    sh = np.array([b.shoulder_width for b in bodies]) / 1.75
+    hip = np.array([b.hip_width for b in bodies]) / 1.75
+    assert 0.115 < sh.min() < 0.13 and 0.23 < sh.max() < 0.245  # 0.12-0.24 of stature
+    assert 0.09 <= hip.min() < 0.1 and 0.14 < hip.max() <= 0.15
+    assert abs(np.corrcoef(sh, hip)[0, 1]) < 0.15  # shoulders and hips vary on their own
+    for b in bodies:  # the eye line stays where stature puts it: torso and neck trade length
+        ref = skeleton.Body.from_height(1.75)
+        assert b.torso + b.neck == pytest.approx(ref.torso + ref.neck)
+        assert b.thigh + b.shank == pytest.approx(ref.thigh + ref.shank)
+        assert 0.46 <= b.thigh / (b.thigh + b.shank) <= 0.54
 
 
 def test_plot_samples(tmp_path):

@@ -50,9 +50,15 @@ def _track_length(rng, p_short, n):
 
 
 def _heading(rng):
-    """(heading, kind): crossing the road, along a pavement, or any way."""
+    """(heading, kind): crossing the road, along a pavement, or any way.
+
+    JAAD was filmed to study crossing: 67% of its walking frames are annotated crossing
+    (../shared/JAAD). Driving at large, most pedestrians walk along the road, seen head-on or from
+    behind, the views in which walking is hardest to tell from standing; so half of all headings
+    here run along the road, 30% cross it.
+    """
     r = rng.random()
-    if r < 0.45:  # crossing the road
+    if r < 0.3:  # crossing the road
         return rng.choice([0.0, np.pi]) + rng.normal(0, np.deg2rad(15)), "cross"
     if r < 0.8:  # along the pavement, towards or away from the car, roughly parallel to the kerb
         return rng.choice([-np.pi / 2, np.pi / 2]) + rng.normal(0, np.deg2rad(6)), "along"
@@ -85,7 +91,7 @@ def simulate_pedestrian(rng, cam, n, fps, p, u_kind, label="pedestrian"):
     """Place and simulate one pedestrian; None when no placement keeps it in view long enough."""
     L = _track_length(rng, p["short_track_fraction"], n)
     H = rng.uniform(1.0, 1.5) if rng.random() < 0.12 else float(np.clip(rng.normal(1.70, 0.09), 1.5, 1.95))
-    body = Body.from_height(H, breadth=float(np.clip(rng.normal(1.0, 0.07), 0.8, 1.2)))
+    body = Body.sample(rng, H)
     speed = float(np.clip(rng.normal(1.35, 0.2), 0.8, 1.8))
     heading, way = _heading(rng)
     crossing = way == "cross"

@@ -16,7 +16,7 @@ the camera (depth), z up; a heading of 0 walks towards image right, +pi/2 away f
 
 from __future__ import annotations
 
-from dataclasses import dataclass
+from dataclasses import dataclass, replace
 
 import numpy as np
 
@@ -43,9 +43,8 @@ class Body:
     face: float            # scale of nose / eye / ear offsets
 
     @classmethod
-    def from_height(cls, H: float, breadth: float = 1.0) -> Body:
-        """``breadth`` scales the shoulder and hip spacing: people of one stature differ in build
-        (biacromial and bi-iliac breadths vary by ~5-7% of their mean at a given stature)."""
+    def from_height(cls, H: float) -> Body:
+        """The average proportions of one stature (see ``sample`` for a person's own)."""
         c = float(np.clip((1.5 - H) / 0.5, 0.0, 1.0))  # 0 adult .. 1 small child
         head = 0.130 * H * (1 + 0.35 * c)
         leg = 0.491 * H * (1 - 0.06 * c)  # hip joint to ankle
@@ -56,7 +55,33 @@ class Body:
         return cls(
             height=H, head=head, neck=neck, torso=torso, thigh=leg * 0.499, shank=leg * 0.501,
             ankle=ankle, foot=0.152 * H, upper_arm=0.186 * H, forearm=0.146 * H, hand=0.108 * H,
-            hip_width=0.11 * H * breadth, shoulder_width=0.21 * H * (1 - 0.1 * c) * breadth, face=head / 0.130 / 1.75,
+            hip_width=0.11 * H, shoulder_width=0.21 * H * (1 - 0.1 * c), face=head / 0.130 / 1.75,
+        )  # fmt: skip
+
+    @classmethod
+    def sample(cls, rng: np.random.Generator, H: float) -> Body:
+        """One person's proportions, as a pose estimator or a motion-capture skeleton marks them.
+
+        Where a keypoint sits differs between conventions as much as between people: human
+        annotators (COCO) mark the outside of the shoulder, near the acromion, whose breadth is
+        ~0.23 of stature (biacromial breadth, SD ~5%; Gordon et al. 2014, ANSUR II); skeletons
+        put the glenohumeral joint centre several centimetres further in, and retargeted
+        animation skeletons narrower still; hip keypoints range from the hip joint centres (~0.1
+        of stature apart) to the outline of the pelvis. So the shoulder spacing varies on its own
+        over 0.12-0.24 of stature and the hip spacing over 0.09-0.15,
+        segment lengths by the ~5% coefficient of variation of limb lengths at one stature, and
+        the thigh/shank split of the leg by +-4%. A model that reads narrow shoulders as a side
+        view, where a stride would show, would otherwise call a narrow-shouldered walker seen
+        head-on standing.
+        """
+        b = cls.from_height(H)
+        seg = lambda: float(np.clip(rng.normal(1.0, 0.05), 0.88, 1.12))  # noqa: E731
+        leg, split = b.thigh + b.shank, rng.uniform(0.46, 0.54)
+        torso = b.torso * seg()
+        return replace(
+            b, shoulder_width=b.shoulder_width * rng.uniform(0.55, 1.15), hip_width=b.hip_width * rng.uniform(0.85, 1.35),
+            torso=torso, neck=b.neck + b.torso - torso, thigh=leg * split, shank=leg * (1 - split),
+            upper_arm=b.upper_arm * seg(), forearm=b.forearm * seg(),
         )  # fmt: skip
 
 
