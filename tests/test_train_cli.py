@@ -66,6 +66,24 @@ def test_variants(cache, tmp_path, overrides, expect):
         assert hp["net"]["rnn"] == expect["rnn"]
 
 
+def test_averaged_weights_are_the_ones_checkpointed_and_tested(cache, tmp_path):
+    """callbacks=averaged: the best checkpoint's weights are the moving average, not the last
+    update's, and the run's test score is those weights' (re-scored from the checkpoint)."""
+    run = tmp_path / "run"
+    run_cli("pedstate.train", *TINY, "loader.batch_size=4", "callbacks=averaged", f"hydra.run.dir={run}", cache=cache)
+    metrics = check_run_dir(run)
+    ckpt = torch.load(metrics["best_checkpoint"], weights_only=True, map_location="cpu")
+    avg, current = ckpt["state_dict"], ckpt["current_model_state"]
+    assert avg.keys() == current.keys()
+    moved = [k for k in avg if avg[k].is_floating_point() and not torch.equal(avg[k], current[k])]
+    assert len(moved) > len(avg) // 2, moved
+    run_cli("pedstate.evaluate", f"ckpt_path={metrics['best_checkpoint']}", "plots=false",
+            f"hydra.run.dir={tmp_path / 'eval'}", cache=cache)
+    scored = json.loads((tmp_path / "eval" / "metrics.json").read_text())["metrics"]
+    assert scored["balanced_accuracy"] == pytest.approx(metrics["test"]["balanced_accuracy"], abs=1e-5)
+    assert scored["auroc"] == pytest.approx(metrics["test"]["auroc"], abs=1e-5)
+
+
 def test_multirun_jobs_get_distinct_directories(cache, tmp_path):
     sweep = tmp_path / "multi"
     run_cli("pedstate.train", "-m", *TINY, "trainer.max_epochs=1", "seed=0,1", f"hydra.sweep.dir={sweep}", cache=cache)

@@ -6,6 +6,8 @@ import logging
 from pathlib import Path
 
 import lightning as L
+from lightning.pytorch.callbacks import EMAWeightAveraging
+from lightning.pytorch.trainer.states import TrainerFn
 from lightning.pytorch.utilities.exceptions import SIGTERMException
 
 log = logging.getLogger(__name__)
@@ -72,3 +74,17 @@ class LearningRate(L.Callback):
         start = float(group.get("initial_lr", lr))  # set by torch's schedulers
         pl_module.log("train/lr", lr)
         pl_module.log("train/lr_factor", lr / start if start else 1.0)
+
+
+class AveragedWeights(EMAWeightAveraging):
+    """Lightning's exponential moving average of the weights, validated, checkpointed and tested.
+
+    The parent restores a checkpoint's last-update weights (``current_model_state``) whenever it
+    loads one while it still holds its average, as it does in ``trainer.test`` right after
+    ``fit``: the test would then score other weights than the checkpoint's ``state_dict``, which
+    export, predict and evaluate use. So only a resumed fit restores them.
+    """
+
+    def on_load_checkpoint(self, trainer, pl_module, checkpoint) -> None:
+        if trainer.state.fn == TrainerFn.FITTING:
+            super().on_load_checkpoint(trainer, pl_module, checkpoint)
