@@ -108,7 +108,7 @@ class OnlineEstimator:
         Example:
             >>> est = OnlineEstimator.from_pretrained(backend="numpy")
             >>> sorted(est.groups)
-            ['angle', 'angle_dynamic', 'distance', 'position']
+            ['angle', 'angle_dynamic', 'distance', 'position', 'scale']
         """
         from pedstate.pretrained import export_path
 

@@ -1,10 +1,11 @@
 """Rebuild the shipped model: ``python -m pedstate.pretrained [--output DIR] [override ...]``.
 
-Runs the default training (``python -m pedstate.train`` with the overrides given, seed 0 unless
-one is given), keeps its best checkpoint's weights and configuration, exports them and writes
-the six files of ``pedstate.pretrained`` into a temporary directory, then puts them in place of
-the old ones only when all are written. Training on CPU is deterministic, so the same command
-gives the same files (tested on a small run).
+Runs the default training with the ``scale`` group and averaged weights (``RECIPE``; then the
+overrides given, seed 0 unless one is given), keeps its best checkpoint's weights and
+configuration, exports them and writes the six files of ``pedstate.pretrained`` into a
+temporary directory, then puts them in place of the old ones only when all are written.
+Training on CPU is deterministic, so the same command gives the same files (tested on a small
+run).
 """
 
 from __future__ import annotations
@@ -18,6 +19,12 @@ import tempfile
 from pathlib import Path
 
 from pedstate.pretrained import DIR, NAMES
+
+
+# The default run, with the scale group (approach and retreat show where the legs move mostly in
+# depth: better on real people than the paper's four alone in 5 of 6 runs, within 0.01 on the
+# generated test) and averaged weights (steadier calls head-on); docs/synthetic.md.
+RECIPE = ("features=pose_scale", "callbacks=averaged")
 
 
 def strip_checkpoint(src: Path, dst: Path) -> None:
@@ -38,7 +45,7 @@ def build(output: Path, overrides: list[str]) -> dict:
     with tempfile.TemporaryDirectory(prefix=".pretrained-", dir=output.parent) as tmp:
         run, new = Path(tmp) / "run", Path(tmp) / "model"
         new.mkdir()
-        cmd = [sys.executable, "-m", "pedstate.train", *overrides, f"hydra.run.dir={run}"]
+        cmd = [sys.executable, "-m", "pedstate.train", *RECIPE, *overrides, f"hydra.run.dir={run}"]
         print("+", " ".join(cmd), flush=True)
         subprocess.run(cmd, check=True)
         best = sorted((run / "checkpoints").glob("best-*.ckpt"))

@@ -33,6 +33,7 @@ features:
   - distance
   - angle
   - angle_dynamic
+  - scale
   dynamic: true
   conf_threshold: 0.2
 model:
@@ -64,7 +65,7 @@ trainer:
   log_every_n_steps: 5
   check_val_every_n_epoch: 1
   deterministic: false
-  enable_progress_bar: false
+  enable_progress_bar: true
 logger:
   tensorboard:
     _target_: pedstate.training.tensorboard.TensorBoardLogger
@@ -95,3 +96,6 @@ callbacks:
   checkpoint_on_interrupt:
     _target_: pedstate.training.callbacks.CheckpointOnInterrupt
     dirpath: <run>/checkpoints
+  weight_averaging:
+    _target_: pedstate.training.callbacks.AveragedWeights
+    decay: 0.998
