@@ -58,10 +58,11 @@ def assert_same_run(resumed: dict, reference: dict) -> None:
     assert not differ, f"resumed run differs from the uninterrupted one: {differ}"
 
 
-def batches_done(last: Path) -> tuple[int, int]:
-    """(epoch, batches of it trained) where a checkpoint stands."""
+def batches_done(last: Path) -> tuple[int, int, bool]:
+    """(epoch, batches of it trained, whether that was its last batch) where a checkpoint stands."""
     ckpt = torch.load(last, weights_only=True)
-    return ckpt["epoch"], ckpt["loops"]["fit_loop"]["epoch_loop.batch_progress"]["current"]["completed"]
+    progress = ckpt["loops"]["fit_loop"]["epoch_loop.batch_progress"]
+    return ckpt["epoch"], progress["current"]["completed"], progress["is_last_batch"]
 
 
 def test_same_seed_same_metrics(cache, reference, tmp_path):
@@ -81,7 +82,7 @@ def test_sigterm_mid_epoch_checkpoints_that_batch_and_resumes_exactly(cache, ref
     proc = run_cli("pedstate.train", *RUN, *SIGNAL_AT, f"hydra.run.dir={tmp_path}", cache=cache, check=False)
     assert proc.returncode == 128 + signal.SIGTERM, proc.stderr[-3000:]
     assert f"resume={tmp_path}" in proc.stdout + proc.stderr  # the run says how to continue
-    assert batches_done(tmp_path / "checkpoints" / "last.ckpt") == (1, 20)
+    assert batches_done(tmp_path / "checkpoints" / "last.ckpt") == (1, 20, False)
     assert read_status(tmp_path)["status"] == "failed" and not (tmp_path / "metrics.json").exists()
     run_cli("pedstate.train", f"resume={tmp_path}", cache=cache)
     assert_same_run(metrics(tmp_path), reference)
@@ -97,8 +98,8 @@ def test_sigkill_mid_epoch_is_reported_died_and_resumes_exactly(cache, reference
     assert json.loads((tmp_path / "status.json").read_text())["status"] == "running"
     status = read_status(tmp_path)
     assert status["status"] == "died" and str(status["pid"]) in status["error"]
-    epoch, done = batches_done(tmp_path / "checkpoints" / "last.ckpt")
-    assert epoch == 0 and done >= 15  # the end of epoch 0 (~20 batches, by the windows drawn), not epoch 1's batch 20
+    epoch, done, last = batches_done(tmp_path / "checkpoints" / "last.ckpt")
+    assert epoch == 0 and last and done > 0  # the end of epoch 0, whatever its number of batches
     resumed = run_cli("pedstate.train", f"resume={tmp_path}", cache=cache)
     assert "ended without recording its end" in resumed.stdout + resumed.stderr  # said, then resumed
     assert_same_run(metrics(tmp_path), reference)

@@ -260,8 +260,8 @@ def test_body_proportions_vary_as_documented():
     assert 0.115 < sh.min() < 0.13 and 0.23 < sh.max() < 0.245  # 0.12-0.24 of stature
     assert 0.09 <= hip.min() < 0.1 and 0.14 < hip.max() <= 0.15
     assert abs(np.corrcoef(sh, hip)[0, 1]) < 0.15  # shoulders and hips vary on their own
+    ref = skeleton.Body.from_height(1.75)
     for b in bodies:  # the eye line stays where stature puts it: torso and neck trade length
-        ref = skeleton.Body.from_height(1.75)
         assert b.torso + b.neck == pytest.approx(ref.torso + ref.neck)
         assert b.thigh + b.shank == pytest.approx(ref.thigh + ref.shank)
         assert 0.46 <= b.thigh / (b.thigh + b.shank) <= 0.54

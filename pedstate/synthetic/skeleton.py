@@ -68,14 +68,14 @@ class Body:
         put the glenohumeral joint centre several centimetres further in, and retargeted
         animation skeletons narrower still; hip keypoints range from the hip joint centres (~0.1
         of stature apart) to the outline of the pelvis. So the shoulder spacing varies on its own
-        over 0.12-0.24 of stature and the hip spacing over 0.09-0.15,
-        segment lengths by the ~5% coefficient of variation of limb lengths at one stature, and
-        the thigh/shank split of the leg by +-4%. A model that reads narrow shoulders as a side
+        over 0.12-0.24 of stature and the hip spacing over 0.09-0.15, segment lengths by the ~5%
+        coefficient of variation of limb lengths at one stature, and the thigh/shank split of the
+        leg by +-4%. A model that reads narrow shoulders as a side
         view, where a stride would show, would otherwise call a narrow-shouldered walker seen
         head-on standing.
         """
         b = cls.from_height(H)
-        seg = lambda: float(np.clip(rng.normal(1.0, 0.05), 0.88, 1.12))  # noqa: E731
+        seg = lambda: float(np.clip(rng.normal(1.0, 0.05), 0.88, 1.12))
         leg, split = b.thigh + b.shank, rng.uniform(0.46, 0.54)
         torso = b.torso * seg()
         return replace(
