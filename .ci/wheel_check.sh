@@ -25,7 +25,7 @@ py="$work/venv/bin/python"
 mkdir "$work/empty" && cd "$work/empty"
 export XDG_CACHE_HOME="$work/xdg" OMP_NUM_THREADS=1  # the user cache directory: $XDG_CACHE_HOME/pedstate
 unset PYTHONPATH PEDSTATE_CACHE NUMBA_CACHE_DIR
-"$py" -c 'import pedstate.config as c; assert "site-packages" in c.CONFIG_PATH, c.CONFIG_PATH; print(c.CONFIG_PATH)'
+"$py" -c 'import pedstate.cli as c; assert "site-packages" in c.CONFIG_PATH, c.CONFIG_PATH; print(c.CONFIG_PATH)'
 
 step "train"
 tiny=(data.num_videos=12 trainer.max_epochs=1 trainer.enable_progress_bar=false plots=false)

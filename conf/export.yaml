@@ -13,4 +13,5 @@ hydra:
   run:
     dir: outputs/${task_name}/runs/${now:%Y-%m-%d_%H-%M-%S}_${pid:}
   job:
+    name: ${task_name}  # the log's name: <task>.log
     chdir: false

@@ -9,7 +9,7 @@ output: preds.csv
 format: auto     # auto | alphapose | coco | openpose
 backend: auto    # auto (fast if numba is installed, else numpy) | fast | numpy | onnx | torch: all give the same numbers
 # Where the input has no track ids, detections are linked into tracks online, one-to-one per
-# frame (pedstate.tracks.tracking.link_detections).
+# frame (pedstate.tracks.linking.link_detections).
 max_gap: 12      # frames a linked track may go undetected and still continue
 min_similarity: 0.3  # 0.5 x IoU with the track's predicted box + 0.5 x keypoint similarity (OKS)
 min_length: 1    # linked tracks with fewer detections are dropped (1 keeps all; more is not online)
@@ -24,4 +24,5 @@ hydra:
   run:
     dir: outputs/${task_name}/runs/${now:%Y-%m-%d_%H-%M-%S}_${pid:}
   job:
+    name: ${task_name}  # the log's name: <task>.log
     chdir: false

@@ -8,6 +8,7 @@ defaults:
   - model: gru
   - optimizer: adam
   - scheduler: step
+  - module: default
   - trainer: cpu
   - logger: tensorboard
   - callbacks: default

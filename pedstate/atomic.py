@@ -30,7 +30,7 @@ from collections.abc import Iterator
 from contextlib import contextmanager
 from pathlib import Path
 
-from pedstate.tracks.errors import InputError
+from pedstate.errors import InputError
 
 
 def writable(target: Path, key: str = "output") -> Path:

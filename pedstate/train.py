@@ -9,45 +9,17 @@ Examples:
 
 from __future__ import annotations
 
-import logging
-import os
-import sys
-
-import hydra
-from hydra.core.hydra_config import HydraConfig
-from hydra.errors import InstantiationException
-from omegaconf import DictConfig
-from omegaconf.errors import OmegaConfBaseException
-
-from pedstate.config import CONFIG_PATH
-from pedstate.evaluation.status import DivergedError
-from pedstate.tracks.errors import InputError
-
-log = logging.getLogger("pedstate.train")
+from pedstate.cli import command
 
 
-@hydra.main(version_base="1.3", config_path=CONFIG_PATH, config_name="train")
-def main(cfg: DictConfig) -> float | None:
+@command("train")
+def main(cfg) -> float | None:
     # torch and Lightning load here, not at import: --help, --cfg and config errors need neither.
-    from lightning.pytorch.utilities.exceptions import MisconfigurationException, SIGTERMException
+    from hydra.core.hydra_config import HydraConfig
 
     from pedstate.training.run import train
 
-    # Mistakes in the user's files or overrides: one clear message, no traceback.
-    # HYDRA_FULL_ERROR=1 shows the traceback anyway. A diverged run is one too: its message says what to change.
-    user_errors = (InputError, ValueError, InstantiationException, OmegaConfBaseException, MisconfigurationException,
-                   DivergedError)
-    try:
-        return train(cfg, HydraConfig.get().overrides.task)
-    except SIGTERMException:  # a SystemExit that would exit 0: say "terminated" instead
-        sys.exit(128 + 15)
-    except user_errors as err:
-        if HydraConfig.get().mode.name == "MULTIRUN" or os.environ.get("HYDRA_FULL_ERROR") == "1":
-            raise  # the sweep records the failed job and goes on
-        cause = err.__cause__ if isinstance(err, InstantiationException) and err.__cause__ else err
-        log.error("%s: %s", type(cause).__name__, cause)
-        print(f"error: {cause}", file=sys.stderr)
-        sys.exit(2)
+    return train(cfg, HydraConfig.get().overrides.task)
 
 
 if __name__ == "__main__":

@@ -6,4 +6,5 @@ sweep:
   dir: outputs/${task_name}/multiruns/${now:%Y-%m-%d_%H-%M-%S}_${pid:}
   subdir: ${hydra.job.num}
 job:
+  name: ${task_name}  # the log's name: <task>.log
   chdir: false

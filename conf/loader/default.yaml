@@ -1,4 +1,8 @@
-# Training windows and batches (paper: batch 32, windows of 30-64 frames, flip, balance).
+# The LightningDataModule: training windows and batches (paper: batch 32, windows of 30-64
+# frames, flip, balance). The track source (data=...), the features and the seed are passed in
+# at instantiate time (pedstate.training.run).
+_target_: pedstate.data.PoseDataModule
+_partial_: true
 batch_size: 32
 eval_batch_size: 64
 max_len: 64

@@ -12,10 +12,10 @@ import math
 import numpy as np
 
 from pedstate.bench.timing import load_average, timed
-from pedstate.bench.workload import gait_tracks
 from pedstate.features import FeatureConfig, extract
 from pedstate.features.groups import extract_many
 from pedstate.features.pose import CROSS, HIP_FLOOR, LIMB_JOINTS, MIN_HEIGHT, PAIRS, SEGMENTS
+from pedstate.synthetic.workload import gait_tracks
 from pedstate.tracks.keypoints import J
 from pedstate.tracks.track import Track
 

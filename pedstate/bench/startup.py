@@ -26,7 +26,7 @@ from pathlib import Path
 import numpy as np
 
 from pedstate.bench.timing import load_average
-from pedstate.tracks.alphapose import frame_number
+from pedstate.tracks.detections import frame_number
 
 CLIP_FRAMES = 100
 

@@ -20,14 +20,15 @@ from hydra import compose, initialize_config_dir
 from hydra.utils import instantiate
 from omegaconf import OmegaConf
 
-from pedstate.bench.workload import JAAD_TRAIN_FRAMES
+from pedstate.cli import register_resolvers
 from pedstate.locations import config_dir
+from pedstate.synthetic.workload import JAAD_TRAIN_FRAMES
 from pedstate.training.run import build
 
 # CPU time of this process (all its threads): on a shared machine wall time measures the
 # neighbours too. Wall-clock figures are reported beside it.
 clock = time.process_time
-SOURCE = "pedstate.bench.workload.GaitTracks"
+SOURCE = "pedstate.synthetic.workload.GaitTracks"
 
 
 class StepTimer(L.Callback):
@@ -60,6 +61,7 @@ class StepTimer(L.Callback):
 
 def config(out: Path, data: dict, *overrides: str):
     """The run's composed config, its data source swapped for generated tracks of these sizes."""
+    register_resolvers()
     with initialize_config_dir(str(config_dir()), version_base=None):
         cfg = compose("train", overrides=[f"paths.root_dir={out}", f"paths.output_dir={out}",
                                           f"paths.cache_dir={out}/cache", *overrides])

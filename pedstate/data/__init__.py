@@ -1,4 +1,5 @@
-"""Stage 4: track sources and the Lightning DataModule."""
+"""Sequences -> batches: the track sources (the ``data`` config group) and the Lightning
+DataModule (``loader``)."""
 
 from pedstate.data.datamodule import PoseDataModule
 from pedstate.data.sources import JaadSource, SyntheticSource

@@ -15,7 +15,7 @@ from pedstate.data.sources import label_counts
 from pedstate.features import FeatureConfig, group_dims
 from pedstate.locations import cache_dir
 from pedstate.sequences import TrackDataset, TrackFeatures, WindowDataset, collate
-from pedstate.sequences.cache import load_or_build
+from pedstate.sequences.on_disk import load_or_build
 from pedstate.sequences.sampler import EpochSampler
 
 log = logging.getLogger(__name__)
@@ -29,7 +29,7 @@ class PoseDataModule(L.LightningDataModule):
         balance: "subsample" the over-represented class's windows, "weight" the loss by
             inverse class frequency, or "none".
         feature_cache: keep features on disk per track, memory-mapped, under
-            ``feature_cache_dir`` (``pedstate.sequences.cache``): datasets larger than RAM
+            ``feature_cache_dir`` (``pedstate.sequences.on_disk``): datasets larger than RAM
             train, and later runs skip loading the source. False: features in RAM.
     """
 

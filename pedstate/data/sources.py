@@ -14,13 +14,14 @@ from pathlib import Path
 
 import numpy as np
 
+from pedstate.cache import file_key
+from pedstate.errors import InputError
 from pedstate.features.groups import POSE_GROUPS
-from pedstate.tracks.cache import file_key
-from pedstate.tracks.errors import InputError
-from pedstate.tracks.jaad import read_split, read_videos, show_progress
+from pedstate.progress import show_progress
+from pedstate.tracks.formats import check_format, pose_entry, pose_videos, read_poses
+from pedstate.tracks.jaad import read_split, read_videos
 from pedstate.tracks.matching import attach_poses
-from pedstate.tracks.pose_sources import check_format, pose_entry, pose_videos, read_poses
-from pedstate.tracks.track import OCCLUSION, UNKNOWN, Track
+from pedstate.tracks.track import OCCLUSION, PARSER_TAG, UNKNOWN, Track
 
 log = logging.getLogger(__name__)
 
@@ -117,11 +118,11 @@ class JaadSource:
                 seen[v] = name
 
     def cache_key(self) -> dict:
-        """What the loaded tracks derive from, for the feature cache (``pedstate.sequences.cache``):
+        """What the loaded tracks derive from, for the feature cache (``pedstate.sequences.on_disk``):
         the settings and the path, size and modification time of every file read (annotations,
         vehicle files, split files, poses), so an edited annotation or pose file makes a new entry."""
         settings = {k: str(v) for k, v in sorted(vars(self).items()) if k not in ("cache_dir", "pose_stats")}
-        return {"settings": settings, "files": file_key(self.input_files())}
+        return {"settings": settings, "files": file_key(self.input_files(), PARSER_TAG)}
 
     def input_files(self) -> list[Path]:
         files = sorted(self.root.glob("split_ids/*/*.txt"))

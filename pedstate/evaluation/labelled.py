@@ -26,12 +26,11 @@ import numpy as np
 import torch
 from omegaconf import DictConfig
 
-from pedstate.evaluation.metrics import array_metrics, confusion_matrix
-from pedstate.evaluation.predict import TrackPrediction
+from pedstate.errors import InputError
 from pedstate.evaluation.protocol import evaluate, write_plots
-from pedstate.metrics.frame_metrics import defined, majority_baseline
+from pedstate.metrics.frame_metrics import array_metrics, confusion_matrix, defined, majority_baseline
+from pedstate.metrics.track_metrics import TrackPrediction
 from pedstate.online.hysteresis import Hysteresis
-from pedstate.tracks.errors import InputError
 from pedstate.tracks.track import LABELS
 
 log = logging.getLogger(__name__)
@@ -78,7 +77,7 @@ def read_labels(path: Path, strict: bool = True, skips: dict | None = None) -> d
                 except (ValueError, AttributeError):
                     raise InputError(path, f"line {line}", f"track {row['track']!r} / frame {row['frame']!r}",
                                      "frame must be a number, track an id") from None
-            except InputError as err:
+            except InputError:
                 if strict or skips is None:
                     raise
                 skips["bad_label"] = skips.get("bad_label", 0) + 1
@@ -93,8 +92,8 @@ def read_labels(path: Path, strict: bool = True, skips: dict | None = None) -> d
 def predicted_clips(cfg: DictConfig, clips):
     """(clip, tracks, p_walking per track, state per track) for each clip, as ``predict`` makes them."""
     from pedstate.online import OnlineEstimator
-    from pedstate.predict import clip_tracks, stream_clip
-    from pedstate.tracks.pose_sources import READERS
+    from pedstate.prediction.stream import clip_tracks, stream_clip
+    from pedstate.tracks.formats import READERS
 
     hysteresis = Hysteresis(**cfg.hysteresis) if cfg.get("hysteresis") else Hysteresis(cfg.threshold, cfg.threshold)
     est = OnlineEstimator.from_checkpoint(cfg.ckpt_path, cfg.backend, cfg.max_age, cfg.image_width, hysteresis)
@@ -168,7 +167,7 @@ def write_predictions(path: Path, rows) -> None:
 def evaluate_files(cfg: DictConfig) -> float:
     """``python -m pedstate.evaluate input=... labels=...``: metrics.json, predictions.csv, plots/ and
     TensorBoard events in the run directory; returns the balanced accuracy."""
-    from pedstate.predict import find_clips
+    from pedstate.prediction.stream import find_clips
 
     out = Path(cfg.paths.output_dir)
     out.mkdir(parents=True, exist_ok=True)

@@ -13,7 +13,7 @@ from typing import TYPE_CHECKING
 import numpy as np
 
 if TYPE_CHECKING:  # the report draws its bar chart without importing torch
-    from pedstate.evaluation.predict import TrackPrediction
+    from pedstate.metrics.track_metrics import TrackPrediction
 
 WALK_COLOR, STAND_COLOR = "#1f77b4", "#d62728"
 
@@ -45,23 +45,18 @@ def confusion_figure(counts: list[list[int]], title: str = "Confusion matrix (te
 def pr_figure(p: np.ndarray, y: np.ndarray, threshold: float = 0.5):
     """Precision-recall for each class as the positive one, with the chance level (its prevalence)
     and the operating point: where the decision threshold puts each class's precision and recall."""
-    import torch
-    import torchmetrics.functional.classification as F
+    from pedstate.metrics.frame_metrics import precision_recall
 
     fig = _figure(5.0, 4.4)
     ax = fig.add_subplot()
-    pt, yt = torch.from_numpy(np.asarray(p, np.float32)), torch.from_numpy(np.asarray(y, np.int64))
-    classes = (("walking", pt, yt, threshold, WALK_COLOR), ("standing", 1 - pt, 1 - yt, 1 - threshold, STAND_COLOR))
-    for name, score, target, th, color in classes:
-        if 0 < int(target.sum()) < len(target):
-            prec, rec, _ = F.binary_precision_recall_curve(score, target)
-            ap = F.binary_average_precision(score, target).item()
-            ax.plot(rec.numpy(), prec.numpy(), color=color, label=f"{name} (AP {ap:.3f})")
-            chance = target.float().mean().item()
-            ax.axhline(chance, color=color, ls=":", lw=1, label=f"{name} chance ({chance:.1%} of frames)")
-            op_p, op_r = F.binary_precision(score, target, th).item(), F.binary_recall(score, target, th).item()
-            ax.plot(op_r, op_p, "o", color=color, mec="black", ms=7, zorder=5,
-                    label=f"{name} at threshold: P {op_p:.2f}, R {op_r:.2f}")
+    colors = {"walking": WALK_COLOR, "standing": STAND_COLOR}
+    for name, c in precision_recall(p, y, threshold).items():
+        color = colors[name]
+        ax.plot(c["recall"], c["precision"], color=color, label=f"{name} (AP {c['average_precision']:.3f})")
+        ax.axhline(c["chance"], color=color, ls=":", lw=1, label=f"{name} chance ({c['chance']:.1%} of frames)")
+        op_p, op_r = c["at_threshold"]
+        ax.plot(op_r, op_p, "o", color=color, mec="black", ms=7, zorder=5,
+                label=f"{name} at threshold: P {op_p:.2f}, R {op_r:.2f}")
     ax.set(xlabel="recall", ylabel="precision", xlim=(0, 1.01), ylim=(0, 1.02))
     ax.set_title(f"Precision-recall, test frames (dots: P(walking) threshold {threshold:g})", fontsize=10)
     fig.legend(*ax.get_legend_handles_labels(), loc="outside lower center", ncol=2, fontsize=8, frameon=False)
@@ -70,7 +65,7 @@ def pr_figure(p: np.ndarray, y: np.ndarray, threshold: float = 0.5):
 
 
 def reliability_figure(p: np.ndarray, y: np.ndarray, ece: float, bins: int = 10):
-    from pedstate.evaluation.metrics import calibration_bins
+    from pedstate.metrics.calibration import calibration_bins
 
     fig = _figure(5.0, 5.4)
     top, bottom = fig.subplots(2, 1, sharex=True, height_ratios=[3, 1])
@@ -104,7 +99,7 @@ def pick_tracks(preds: list[TrackPrediction], n: int = 6) -> list[TrackPredictio
 def track_title(pr: TrackPrediction) -> str:
     """A track's panel title: video, pedestrian id, scored frames and where the truth changes.
 
-    >>> from pedstate.evaluation.predict import TrackPrediction
+    >>> from pedstate.metrics.track_metrics import TrackPrediction
     >>> t = TrackPrediction("video_0007/0_7_4b", np.arange(10, 16), np.zeros(6), np.array([0, 0, 1, 1, -1, 1]),
     ...                     None, None)
     >>> track_title(t)

@@ -8,15 +8,54 @@ from __future__ import annotations
 
 import importlib.util
 import logging
+from dataclasses import replace
 from pathlib import Path
 
 import numpy as np
+import torch
 
-from pedstate.evaluation.metrics import array_metrics, evaluate_predictions, scored_frames
-from pedstate.evaluation.predict import TrackPrediction, predict_features
 from pedstate.evaluation.tensorboard import evaluation_scalars, frame_scalars, log_scalars, summary_writers
+from pedstate.metrics.calibration import expected_calibration_error
+from pedstate.metrics.frame_metrics import RANKING, array_metrics, confusion_matrix, defined, majority_baseline
+from pedstate.metrics.slices import sliced_metrics
+from pedstate.metrics.track_metrics import TrackPrediction, flicker, frame_counts, scored_frames, transition_latency
+from pedstate.online.hysteresis import Hysteresis
+from pedstate.prediction.batch import predict_features
 
 log = logging.getLogger(__name__)
+
+
+def state_metrics(preds: list[TrackPrediction], hysteresis: Hysteresis) -> dict:
+    """Frame metrics, flicker and transition latency of the states ``hysteresis`` gives each track."""
+    states = [replace(pr, p_walking=hysteresis.track(pr.p_walking).astype(np.float64)) for pr in preds]
+    f = scored_frames(states)
+    m = array_metrics(f["p"], f["y"], 0.5)
+    return {"enter": hysteresis.enter, "leave": hysteresis.leave,
+            "metrics": {k: v for k, v in m.items() if k not in RANKING},
+            "transition_latency_frames": transition_latency(states), "flicker": flicker(states)}
+
+
+def evaluate_predictions(preds: list[TrackPrediction], majority_class: int = 1, threshold: float = 0.5,
+                         bins: int = 10, hysteresis: Hysteresis | None = None) -> dict:
+    """Every metric of the evaluation protocol, as one JSON-ready dict; with ``hysteresis``, also
+    those of its states (``state_metrics``)."""
+    f = scored_frames(preds)
+    if len(f["y"]) == 0:
+        raise ValueError("no scored frame (label walking/standing) in the evaluated tracks")
+    return {
+        "tracks": len(preds),
+        "frames": frame_counts(preds, len(f["y"])),
+        "metrics": array_metrics(f["p"], f["y"], threshold),
+        "majority_baseline": defined(majority_baseline(torch.from_numpy(f["y"]), majority_class)),
+        "confusion_matrix": {"rows_truth_cols_predicted": ["standing", "walking"],
+                             "counts": confusion_matrix(f["p"], f["y"], threshold)},
+        "ece": expected_calibration_error(f["p"], f["y"], bins),
+        "transition_latency_frames": transition_latency(preds, threshold),
+        "flicker": flicker(preds, threshold),
+        "threshold": threshold,
+    } | ({} if f["height"] is None else
+         {"slices": sliced_metrics(f["p"], f["y"], f["height"], f["occlusion"], threshold)}) \
+      | ({} if hysteresis is None else {"hysteresis": state_metrics(preds, hysteresis)})
 
 
 def write_plots(preds: list[TrackPrediction], result: dict, plot_dir: Path, writers=(), step: int = 0,

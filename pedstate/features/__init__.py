@@ -1,4 +1,5 @@
-"""Stage 2: tracks -> per-frame feature groups (vectorised over whole tracks)."""
+"""Tracks -> per-frame feature groups (vectorised over whole tracks; ``pedstate.online``
+computes the same one frame at a time)."""
 
 from pedstate.features.groups import FeatureConfig, extract, group_dims
 

@@ -3,6 +3,7 @@ from always answering "walking" (86.8% of JAAD's test frames are walking)."""
 
 from __future__ import annotations
 
+import numpy as np
 import torch
 import torchmetrics.functional.classification as F
 from torchmetrics import Metric
@@ -102,3 +103,42 @@ class FrameMetrics(Metric):
 def majority_baseline(target: torch.Tensor, majority: int) -> dict[str, float]:
     """The same metrics for always answering the training set's majority class."""
     return frame_metrics(torch.full_like(target, float(majority), dtype=torch.float), target)
+
+
+def array_metrics(p: np.ndarray, y: np.ndarray, threshold: float = 0.5) -> dict:
+    """``frame_metrics`` of NumPy arrays, less what a class missing from these frames leaves undefined."""
+    p, y = torch.from_numpy(np.asarray(p, np.float32)), torch.from_numpy(np.asarray(y))
+    return defined(frame_metrics(p, y, threshold))
+
+
+def confusion_matrix(p: np.ndarray, y: np.ndarray, threshold: float = 0.5) -> list[list[int]]:
+    """[[standing->standing, standing->walking], [walking->standing, walking->walking]] (rows: truth).
+
+    >>> confusion_matrix(np.array([0.9, 0.2, 0.7, 0.1]), np.array([1, 1, 0, 0]))
+    [[1, 1], [1, 1]]
+    """
+    pred = (np.asarray(p) >= threshold).astype(np.int64)
+    counts = np.bincount(2 * np.asarray(y, np.int64) + pred, minlength=4)
+    return counts.reshape(2, 2).tolist()
+
+
+def precision_recall(p: np.ndarray, y: np.ndarray, threshold: float = 0.5) -> dict[str, dict]:
+    """Each class as the positive one, where both classes occur: its precision-recall curve
+    (NumPy arrays), average precision, prevalence ("chance") and the (precision, recall) that
+    ``threshold`` on P(walking) gives it.
+
+    >>> c = precision_recall(np.array([0.9, 0.8, 0.3, 0.6]), np.array([1, 1, 0, 0]))
+    >>> sorted(c), round(c["walking"]["average_precision"], 3), c["standing"]["at_threshold"]
+    (['standing', 'walking'], 1.0, (1.0, 0.5))
+    """
+    pt, yt = torch.from_numpy(np.asarray(p, np.float32)), torch.from_numpy(np.asarray(y, np.int64))
+    out = {}
+    for name, score, target, th in (("walking", pt, yt, threshold), ("standing", 1 - pt, 1 - yt, 1 - threshold)):
+        if 0 < int(target.sum()) < len(target):
+            prec, rec, _ = F.binary_precision_recall_curve(score, target)
+            out[name] = {"precision": prec.numpy(), "recall": rec.numpy(),
+                         "average_precision": F.binary_average_precision(score, target).item(),
+                         "chance": target.float().mean().item(),
+                         "at_threshold": (F.binary_precision(score, target, th).item(),
+                                          F.binary_recall(score, target, th).item())}
+    return out

@@ -1,4 +1,5 @@
-"""Stage 5: the recurrent motion-state classifier."""
+"""Batches -> walking logits: the recurrent motion-state classifier, and its rebuilding from a
+checkpoint (``checkpoint.load_checkpoint``)."""
 
 from pedstate.model.net import MotionStateNet, NetConfig
 

@@ -1,4 +1,5 @@
-"""Stage 6: online estimation, one frame at a time for many pedestrians (no torch needed at run time).
+"""Online estimation, one frame at a time for many pedestrians (no torch needed at run time), and
+its export (``export``: ONNX + NumPy weights).
 
 ``OnlineEstimator.from_checkpoint(path, backend="auto"|"fast"|"numpy"|"onnx"|"torch")`` or
 ``OnlineEstimator.from_export("model.onnx", backend=...)`` (written by ``python -m pedstate.export``);

@@ -19,13 +19,13 @@ from pathlib import Path
 
 import numpy as np
 
+from pedstate.errors import InputError
 from pedstate.features import FeatureConfig
 from pedstate.features.groups import POSE_GROUPS
+from pedstate.online.feature_stream import FeatureStream
 from pedstate.online import kernels
-from pedstate.online.features import FeatureStream
 from pedstate.online.hysteresis import Hysteresis
 from pedstate.online.slots import SlotTable
-from pedstate.tracks.errors import InputError
 from pedstate.tracks.track import MAX_COORD, guard_keypoints
 
 BACKENDS = ("fast", "numpy", "onnx", "torch")
@@ -85,11 +85,11 @@ class OnlineEstimator:
         backend = default_backend() if backend == "auto" else backend
         if Path(path).suffix == ".onnx":
             return cls.from_export(path, backend, max_age, image_width, hysteresis)
+        from pedstate.model.checkpoint import load_checkpoint
         from pedstate.online import step
         from pedstate.online.fast_net import FastNet
         from pedstate.online.numpy_net import NumpyNet
         from pedstate.online.onnx_net import OnnxNet
-        from pedstate.training.checkpoint import load_checkpoint
 
         net, cfg, _ = load_checkpoint(path)
         make = {"torch": lambda: step.TorchBackend(net), "onnx": lambda: OnnxNet(step.to_onnx(net)),

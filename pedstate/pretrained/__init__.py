@@ -21,7 +21,7 @@ from __future__ import annotations
 
 from pathlib import Path
 
-from pedstate.tracks.errors import InputError
+from pedstate.errors import InputError
 
 DIR = Path(__file__).resolve().parent
 NAMES = ("model.onnx", "model.json", "model.npz", "model.ckpt", "config.yaml", "metrics.json")

@@ -9,6 +9,7 @@ import argparse
 import sys
 import time
 
+from pedstate.cli import user_facing
 from pedstate.locations import cache_dir
 from pedstate.synthetic import NUM_VIDEOS, dataset_stats, format_stats, generate
 
@@ -25,6 +26,12 @@ def main(argv=None) -> int:
     ap.add_argument("--compare", metavar="JAAD", help="a JAAD checkout: print box dynamics beside its train+val")
     ap.add_argument("--jaad-split", default="high_visibility", help="the split_ids/ of --compare to read")
     a = ap.parse_args(argv)
+    with user_facing("synthetic"):  # a wrong --compare path: one line, exit code 2
+        return generate_and_describe(a)
+
+
+def generate_and_describe(a: argparse.Namespace) -> int:
+    cache = cache_dir()
     t0 = time.perf_counter()
     out = generate(a.root, num_videos=a.num_videos, seed=a.seed, progress=not a.no_progress, workers=a.workers)
     print(f"dataset: {out}  ({time.perf_counter() - t0:.1f} s)")

@@ -4,15 +4,15 @@ Either the results list ``[{image_id (int), category_id, keypoints [x, y, v] * 1
 bbox [x, y, w, h]}]`` (like AlphaPose without ``idx``), or a dataset-style dict with
 ``images`` (id, file_name) and ``annotations``; there the frame number comes from the
 image's file name. COCO has no track ids: tracks come from box overlap with annotations
-(``pedstate.tracks.matching``) or from ``pedstate.tracks.tracking.link_detections``.
+(``pedstate.tracks.matching``) or from ``pedstate.tracks.linking.link_detections``.
 """
 
 from __future__ import annotations
 
 from pathlib import Path
 
-from pedstate.tracks.alphapose import Detection, frame_number, load_json, parse_detections
-from pedstate.tracks.errors import InputError
+from pedstate.errors import InputError
+from pedstate.tracks.detections import Detection, frame_number, load_json, parse_detections
 
 
 def read_coco(path: str | Path, skips: dict | None = None) -> list[Detection]:

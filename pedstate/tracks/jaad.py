@@ -9,17 +9,17 @@ vehicle's state per frame (annotations_vehicle/) goes into ``Track.ego``.
 from __future__ import annotations
 
 import logging
-import sys
 import time
 import xml.etree.ElementTree as ET
 from pathlib import Path
 
 import numpy as np
 
-from pedstate.tracks.cache import TrackCache, file_key, pack, unpack
-from pedstate.tracks.errors import InputError
+from pedstate.cache import ArrayCache, file_key
+from pedstate.errors import InputError
+from pedstate.progress import show_progress
 from pedstate.tracks.keypoints import NUM_JOINTS
-from pedstate.tracks.track import EGO, LABELS, OCCLUSION, UNKNOWN, Track
+from pedstate.tracks.track import EGO, LABELS, OCCLUSION, PARSER_TAG, UNKNOWN, Track, pack, unpack
 
 log = logging.getLogger(__name__)
 SPLITS = ("default", "all_videos", "high_visibility")
@@ -151,8 +151,8 @@ def read_videos(root: str | Path, videos: list[str], *, strict: bool = True,
     root = Path(root)
     files = [root / "annotations" / f"{v}.xml" for v in videos]
     paths = files + [vehicle_path(root, v) for v in videos]
-    cache = TrackCache(cache_dir) if cache_dir is not None else None
-    key = file_key(paths, strict=strict)
+    cache = ArrayCache(cache_dir) if cache_dir is not None else None
+    key = file_key(paths, PARSER_TAG, strict=strict)
     if cache is not None and (hit := cache.load(key)) is not None:
         skipped = dict(zip(hit.pop("skip_names").tolist(), hit.pop("skip_counts").tolist()))
         return unpack(hit), skipped
@@ -169,13 +169,3 @@ def read_videos(root: str | Path, videos: list[str], *, strict: bool = True,
         cache.save(key, pack(tracks, skip_names=np.array(list(skipped), dtype=str),
                              skip_counts=np.array(list(skipped.values()), np.int64)))
     return tracks, skipped
-
-
-def show_progress(done: int, total: int, started: float, what: str = "[jaad] parsed {} annotation files") -> None:
-    """One rewritten stderr line on a terminal; a line per quarter otherwise (logs stay short)."""
-    tty = sys.stderr.isatty()
-    if not tty and done != total and done * 4 // total == (done - 1) * 4 // total:
-        return
-    msg = f"{what.format(f'{done}/{total}')} ({time.perf_counter() - started:.1f} s)"
-    sys.stderr.write(("\r" + msg + ("\n" if done == total else "")) if tty else msg + "\n")
-    sys.stderr.flush()

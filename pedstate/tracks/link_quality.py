@@ -25,7 +25,7 @@ from pathlib import Path
 import numpy as np
 from scipy.optimize import linear_sum_assignment
 
-from pedstate.tracks.errors import InputError
+from pedstate.errors import InputError
 from pedstate.tracks.matching import iou
 from pedstate.tracks.track import Track
 
@@ -97,8 +97,8 @@ def compare(sample: Path, annotations: Path, min_iou: float = 0.3, **linking) ->
     ``linking`` keyword arguments of ``link_detections``), then totals."""
     from functools import partial
 
+    from pedstate.tracks.linking import link_detections, link_greedy
     from pedstate.tracks.openpose import read_openpose
-    from pedstate.tracks.tracking import link_detections, link_greedy
 
     videos = sorted(d for d in Path(sample).iterdir() if d.is_dir())
     if not videos:

@@ -2,11 +2,9 @@
 
 from __future__ import annotations
 
-from collections import defaultdict
-
 import numpy as np
 
-from pedstate.tracks.alphapose import Detection
+from pedstate.tracks.detections import Detection
 from pedstate.tracks.track import Track
 
 

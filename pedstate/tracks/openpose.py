@@ -13,9 +13,16 @@ from pathlib import Path
 
 import numpy as np
 
-from pedstate.tracks.alphapose import (Detection, frame_number, keypoint_box, load_json, numbers_only, sanitize_keypoints,
-                                      skip_or_raise)
-from pedstate.tracks.errors import InputError
+from pedstate.errors import InputError
+from pedstate.tracks.detections import (
+    Detection,
+    frame_number,
+    keypoint_box,
+    load_json,
+    numbers_only,
+    sanitize_keypoints,
+    skip_or_raise,
+)
 
 # COCO-17 joint i is OpenPose joint MAP[i]: nose, eyes, ears, shoulders, elbows, wrists, hips, knees, ankles.
 BODY_25 = np.array([0, 16, 15, 18, 17, 5, 2, 6, 3, 7, 4, 12, 9, 13, 10, 14, 11])

@@ -14,6 +14,10 @@ OCCLUSION = {"none": 0, "part": 1, "full": 2}
 MAX_COORD = 1e6  # pixels; far beyond any camera, small enough that squares stay finite
 # JAAD annotations_vehicle/ actions of the ego car.
 EGO = {"stopped": 0, "moving_slow": 1, "moving_fast": 2, "decelerating": 3, "accelerating": 4}
+# In every cache key of parsed tracks (``pedstate.cache.file_key``): bump the version whenever
+# what the readers produce changes.
+PARSER_TAG = "pedstate-tracks v2"
+PER_FRAME = ("frames", "boxes", "labels", "occlusion", "ego")
 
 
 def guard_keypoints(kp: np.ndarray) -> np.ndarray:
@@ -109,3 +113,28 @@ class Track:
             self.video, self.track_id + "~flip", self.frames, kp, boxes, self.labels,
             self.pose_mask, self.occlusion, self.image_width, dict(self.meta), self.ego,
         )  # fmt: skip
+
+
+def pack(tracks: list[Track], **extra: np.ndarray) -> dict[str, np.ndarray]:
+    """Tracks (poses left out: they are attached after loading) -> flat arrays, for ``ArrayCache``.
+
+    >>> t = Track("v", "1b", [3, 4], np.zeros((2, 17, 3)), [[0, 0, 1, 2]] * 2, [1, 0], [False] * 2)
+    >>> [(u.key, u.frames.tolist(), u.labels.tolist()) for u in unpack(pack([t]))]
+    [('v/1b', [3, 4], [1, 0])]
+    """
+    lengths = np.array([len(t) for t in tracks], np.int64)
+    out = {"video": np.array([t.video for t in tracks], dtype=str), "track_id": np.array([t.track_id for t in tracks], dtype=str),
+           "image_width": np.array([t.image_width for t in tracks], np.float64),
+           "offsets": np.concatenate([[0], np.cumsum(lengths)])}  # fmt: skip
+    for name in PER_FRAME:
+        parts = [getattr(t, name) for t in tracks]
+        out[name] = np.concatenate(parts) if parts else np.zeros((0, 4) if name == "boxes" else 0)
+    return {**out, **extra}
+
+
+def unpack(arrays: dict[str, np.ndarray]) -> list[Track]:
+    o = arrays["offsets"]
+    return [Track(str(v), str(k), arrays["frames"][a:b], np.zeros((b - a, NUM_JOINTS, 3), np.float32),
+                  arrays["boxes"][a:b], arrays["labels"][a:b].copy(), np.zeros(b - a, bool),
+                  arrays["occlusion"][a:b], float(w), ego=arrays["ego"][a:b])
+            for v, k, w, a, b in zip(arrays["video"], arrays["track_id"], arrays["image_width"], o[:-1], o[1:])]

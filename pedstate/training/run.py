@@ -19,11 +19,12 @@ from omegaconf import DictConfig, OmegaConf
 from pedstate.atomic import replacing
 from pedstate.data import PoseDataModule
 from pedstate.data.sources import check_poses_for
-from pedstate.evaluation.protocol import after_training as evaluate_after_training, score_features
-from pedstate.evaluation.status import DIVERGED_LOSS, DivergedError, recorded
+from pedstate.errors import DivergedError, InputError
+from pedstate.evaluation.protocol import after_training as evaluate_after_training
+from pedstate.evaluation.protocol import score_features
 from pedstate.metrics.frame_metrics import defined
-from pedstate.tracks.errors import InputError
-from pedstate.training.checkpoint import load_checkpoint
+from pedstate.model.checkpoint import load_checkpoint
+from pedstate.training.lifecycle import DIVERGED_LOSS, recorded
 from pedstate.training.module import MotionStateModule
 from pedstate.training.summary import run_summary
 from pedstate.training.tensorboard import end_session, start_session, writers
@@ -40,22 +41,20 @@ def build(cfg: DictConfig) -> tuple[PoseDataModule, MotionStateModule]:
     features = instantiate(cfg.features)
     source = instantiate(cfg.data)
     check_poses_for(source, features)
-    dm = PoseDataModule(source, features, seed=cfg.seed, **cfg.loader)
+    dm = instantiate(cfg.loader)(source, features, seed=cfg.seed)
     dm.setup()
-    net = instantiate(cfg.model, group_dims=dm.group_dims)
-    check_optimizer(instantiate(cfg.optimizer), net)
-    module = MotionStateModule(
-        net, instantiate(cfg.optimizer), instantiate(cfg.scheduler.factory), cfg.scheduler.interval,
-        features=asdict(features), class_weights=dm.class_weights(), majority_class=dm.majority_class,
-    )  # fmt: skip
+    check_optimizer(instantiate(cfg.optimizer))
+    module = instantiate(cfg.module, net={"group_dims": dm.group_dims}, features=asdict(features),
+                         class_weights=dm.class_weights(), majority_class=dm.majority_class)
     return dm, module
 
 
-def check_optimizer(factory, net) -> None:
-    """Build the optimizer once before training, so that a bad setting (``optimizer.lr=fast``, a
-    negative lr or weight decay) is one message naming the key, not torch's traceback mid-fit."""
+def check_optimizer(factory) -> None:
+    """Build the optimizer once before training, on a parameter of its own, so that a bad setting
+    (``optimizer.lr=fast``, a negative lr or weight decay) is one message naming the key, not
+    torch's traceback mid-fit."""
     try:
-        factory(net.parameters())
+        factory([torch.nn.Parameter(torch.zeros(1))])
     except (TypeError, ValueError) as err:
         raise InputError("config", "optimizer", f"cannot be built from these settings ({err})",
                          "optimizer.lr and optimizer.weight_decay must be numbers, lr > 0, weight_decay >= 0") from None
@@ -83,6 +82,9 @@ def resumed(cfg: DictConfig, overrides: list[str]) -> DictConfig:
         raise InputError(run, "resume", "no checkpoints/last.ckpt: the run stopped before its first checkpoint",
                          "start it again without resume")
     base = OmegaConf.load(saved)
+    if "module" not in base or "_target_" not in base.get("loader", {}):
+        raise InputError(saved, "module", "written by an earlier pedstate, whose loader and module groups built "
+                         "no objects", "start the run again without resume")
     extra = [o.lstrip("+") for o in overrides if not o.startswith(("resume=", "hydra."))]
     groups = [o for o in extra if "." not in o.split("=", 1)[0]]
     if groups:
@@ -108,7 +110,7 @@ def check_checkpoint(ckpt_path: str, module: MotionStateModule):
     return net
 
 
-@recorded  # status.json in the run dir: running / completed / failed (pedstate.evaluation.status)
+@recorded  # status.json in the run dir: running / completed / failed (pedstate.training.lifecycle)
 def train(cfg: DictConfig, overrides: list[str] = ()) -> float | None:
     started = time.time()
     if cfg.get("resume"):

@@ -1,0 +1,125 @@
+"""The command-line layer every ``python -m pedstate.<command>`` shares: where Hydra finds the
+configs, the resolvers they use, and one way to show a user's mistake.
+
+A mistake in the user's files, config or overrides (``InputError``, ``ValueError``, an OmegaConf
+or instantiation error, a diverged run) is one line on stderr, ``error: <file or key>: <problem>
+(fix: ...)``, and exit code 2; ``HYDRA_FULL_ERROR=1`` shows the traceback instead, and in a
+multirun the error goes on to Hydra, so that the sweep records the failed job and runs the rest.
+"""
+
+from __future__ import annotations
+
+import functools
+import logging
+import os
+import sys
+from contextlib import contextmanager
+
+from omegaconf import OmegaConf
+
+from pedstate import locations
+from pedstate.errors import DivergedError, InputError
+
+log = logging.getLogger("pedstate")
+
+# Absolute, so Hydra finds it from any install and any cwd (pedstate/conf in a wheel, conf/ in a
+# checkout). A user's own config directory goes before it: --config-dir or hydra.searchpath.
+CONFIG_PATH = str(locations.config_dir())
+EXIT_USER_ERROR = 2
+
+
+def register_resolvers() -> None:
+    """The resolvers the configs use. Every command registers them; so must a program that
+    composes the configs itself (Hydra's compose API)."""
+    # Cached per process so every use inside one run resolves to the same value.
+    OmegaConf.register_new_resolver("pid", lambda: os.getpid(), use_cache=True, replace=True)
+    # The first argument that is set: lets `resume=<run dir>` choose the run directory.
+    OmegaConf.register_new_resolver("first", lambda *a: next((x for x in a if x not in (None, "")), None), replace=True)
+    # Where the sweep and preset groups live: PEDSTATE_SWEEPS if set, else the shipped sweeps.
+    OmegaConf.register_new_resolver("sweeps_dir", lambda: str(locations.sweeps_dir()), replace=True)
+    # The shared cache: PEDSTATE_CACHE if set, else the platform's user cache directory.
+    OmegaConf.register_new_resolver("cache_dir", lambda: str(locations.cache_dir()), replace=True)
+
+
+def config_error(err: Exception, config_name: str) -> str:
+    """One line for an OmegaConf error (a missing ``???`` value, a wrong type), naming the key.
+
+    >>> from omegaconf.errors import MissingMandatoryValue
+    >>> err = MissingMandatoryValue("Missing mandatory value: input")
+    >>> err.full_key = "input"
+    >>> config_error(err, "predict")
+    'input: Missing mandatory value: input (fix: pass input=<value>, see conf/predict.yaml)'
+    """
+    key = getattr(err, "full_key", "") or "config"
+    return f"{key}: {str(err).splitlines()[0]} (fix: pass {key}=<value>, see conf/{config_name}.yaml)"
+
+
+def user_errors() -> tuple[type[BaseException], ...]:
+    """The errors that are the user's to fix. Lightning's own is among them once Lightning is
+    loaded (it cannot be raised before), so a command that needs no torch starts without it."""
+    from hydra.errors import InstantiationException
+    from omegaconf.errors import OmegaConfBaseException
+
+    lightning = sys.modules.get("lightning.pytorch.utilities.exceptions")
+    extra = (lightning.MisconfigurationException,) if lightning else ()
+    return InputError, ValueError, DivergedError, InstantiationException, OmegaConfBaseException, *extra
+
+
+def message(err: BaseException, config_name: str) -> str:
+    """The line a user reads: the root cause of an instantiation error, a config error's key."""
+    from hydra.errors import InstantiationException
+    from omegaconf.errors import OmegaConfBaseException
+
+    if isinstance(err, InstantiationException) and err.__cause__ is not None:
+        err = err.__cause__
+    if isinstance(err, OmegaConfBaseException):
+        return config_error(err, config_name)
+    return str(err)
+
+
+@contextmanager
+def user_facing(config_name: str, multirun: bool = False):
+    """Run a command's body: a user error becomes one line and exit code 2 (see the module)."""
+    try:
+        yield
+    except user_errors() as err:
+        if multirun or os.environ.get("HYDRA_FULL_ERROR") == "1":
+            raise
+        line = message(err, config_name)
+        if logging.getLogger().handlers:  # a Hydra command's log file keeps it too
+            log.error("%s: %s", type(err).__name__, line)
+        print(f"error: {line}", file=sys.stderr)
+        sys.exit(EXIT_USER_ERROR)
+    except BaseException as err:
+        # Lightning turns SIGTERM into a SystemExit that would exit 0: say "terminated" instead.
+        if type(err).__name__ == "SIGTERMException":
+            sys.exit(128 + 15)
+        raise
+
+
+def command(config_name: str):
+    """Make ``task(cfg)`` a Hydra entry point on ``conf/<config_name>.yaml``, its user errors
+    shown as ``user_facing`` shows them.
+
+    Example (``pedstate/export.py``)::
+
+        @command("export")
+        def main(cfg):
+            export(cfg.ckpt_path or checkpoint_path(), cfg.output, cfg.opset, cfg.tolerance)
+    """
+    import hydra
+
+    register_resolvers()
+
+    def decorate(task):
+        @hydra.main(version_base="1.3", config_path=CONFIG_PATH, config_name=config_name)
+        @functools.wraps(task)
+        def main(cfg):
+            from hydra.core.hydra_config import HydraConfig
+
+            with user_facing(config_name, multirun=HydraConfig.get().mode.name == "MULTIRUN"):
+                return task(cfg)
+
+        return main
+
+    return decorate

@@ -1,0 +1,97 @@
+"""``python -m pedstate.evaluate``: a checkpoint + a data source -> metrics.json and plots."""
+
+from __future__ import annotations
+
+import json
+import logging
+from contextlib import contextmanager
+from dataclasses import asdict
+from pathlib import Path
+
+from hydra.utils import instantiate
+from omegaconf import DictConfig, OmegaConf
+
+from pedstate.atomic import replacing
+from pedstate.data.sources import check_poses_for
+from pedstate.errors import InputError
+from pedstate.evaluation.protocol import evaluate
+from pedstate.model.checkpoint import load_checkpoint
+from pedstate.online.hysteresis import Hysteresis
+from pedstate.prediction.batch import predict_tracks
+
+log = logging.getLogger(__name__)
+
+
+def data_config(cfg: DictConfig) -> DictConfig:
+    """The configured data, else the data of the checkpoint's own training run."""
+    if cfg.get("data") is not None:
+        return cfg.data
+    run_config = Path(cfg.ckpt_path).resolve().parent.parent / "config.yaml"
+    if not run_config.is_file():
+        raise InputError(cfg.ckpt_path, "data", f"no data given and no training config at {run_config}",
+                         "pass data=default (the embedded data) or data=jaad data.root=/path/to/JAAD")
+    log.info("data: as in %s", run_config)
+    return OmegaConf.load(run_config).data
+
+
+def evaluate_checkpoint(cfg: DictConfig) -> float:
+    if not cfg.ckpt_path:
+        from pedstate.pretrained import checkpoint_path
+
+        cfg.ckpt_path = str(checkpoint_path())
+    if cfg.get("input") is not None:  # labelled pose files instead of a data source
+        from pedstate.evaluation.labelled import evaluate_files
+
+        return evaluate_files(cfg)
+    out = Path(cfg.paths.output_dir)
+    net, features, hp = load_checkpoint(cfg.ckpt_path)
+    data = data_config(cfg)
+    source = instantiate(data)
+    check_poses_for(source, features)
+    subsets = source.load()
+    if cfg.subset not in subsets:
+        raise InputError(cfg.ckpt_path, "subset", f"data has no subset {cfg.subset!r}",
+                         f"choose from {sorted(subsets)}")
+    tracks = subsets[cfg.subset]
+    preds = predict_tracks(net, tracks, features, cfg.batch_size)
+    hysteresis = Hysteresis(**cfg.hysteresis) if cfg.get("hysteresis") else None
+    with tensorboard_writer(out, cfg) as writer:  # the training run's test group and figures, for this subset
+        result = evaluate(preds, out, hp.get("majority_class", 1), cfg.threshold, cfg.plots, writers=[writer],
+                          timelines=cfg.timelines, hysteresis=hysteresis, prefix=cfg.subset)
+    metrics = {"checkpoint": str(Path(cfg.ckpt_path).resolve()), "subset": cfg.subset,
+               "data": OmegaConf.to_container(data, resolve=True), "features": asdict(features), **result}
+    with replacing(out / "metrics.json") as (tmp,):  # whole or absent, never half a file
+        tmp.write_text(json.dumps(metrics, indent=2))
+    m, base, lat = result["metrics"], result["majority_baseline"], result["transition_latency_frames"]
+    log.info("%s: %d tracks, %d frames scored; balanced accuracy %s (majority baseline %.3f), accuracy %.3f, "
+             "walking recall %s, AUROC %s, ECE %.3f, transition latency median %s frames", cfg.subset, result["tracks"],
+             int(m["frames"]), _fmt(m, "balanced_accuracy"), base["balanced_accuracy"], m["accuracy"],
+             _fmt(m, "walking_recall"), _fmt(m, "auroc"), result["ece"], lat.get("median", "n/a"))
+    if hysteresis is not None:
+        h = result["hysteresis"]
+        log.info("with hysteresis (enter %.2f, leave %.2f): balanced accuracy %s, state changes per 100 frames "
+                 "%.2f (without: %.2f; truth %.2f)", h["enter"], h["leave"], _fmt(h["metrics"], "balanced_accuracy"),
+                 h["flicker"]["predicted_per_100"], result["flicker"]["predicted_per_100"],
+                 h["flicker"]["truth_per_100"])
+    if m.get("undefined"):
+        log.warning("only one class among the scored frames: %s undefined", ", ".join(m["undefined"]))
+    log.info("metrics: %s", out / "metrics.json")
+    return float(m.get("balanced_accuracy", float("nan")))
+
+
+@contextmanager
+def tensorboard_writer(out: Path, cfg: DictConfig):
+    """A SummaryWriter into ``<out>/tensorboard``, the evaluated checkpoint and subset as its text."""
+    from torch.utils.tensorboard import SummaryWriter
+
+    writer = SummaryWriter(str(out / "tensorboard"))
+    try:
+        writer.add_text("evaluation", f"checkpoint `{Path(cfg.ckpt_path).resolve()}`, subset `{cfg.subset}`, "
+                                      f"threshold {cfg.threshold:g}", 0)
+        yield writer
+    finally:
+        writer.close()
+
+
+def _fmt(m: dict, key: str) -> str:
+    return f"{m[key]:.3f}" if key in m else "n/a"

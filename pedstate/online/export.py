@@ -1,0 +1,79 @@
+"""A trained model exported for deployment (``python -m pedstate.export ckpt_path=... [output=model.onnx]``).
+
+Writes three files side by side, enough to run ``OnlineEstimator.from_export`` without torch:
+  model.onnx   one step for N pedestrians: features (N, D), state (N, S) -> p_walking (N,), state_out (N, S)
+  model.json   feature configuration, network configuration, group order and column ranges
+  model.npz    the same weights folded for the NumPy backend (BatchNorm in the Linear, fused gates)
+then checks both exported backends against the torch step on random inputs.
+"""
+
+from __future__ import annotations
+
+import hashlib
+import json
+from dataclasses import asdict
+from pathlib import Path
+
+import numpy as np
+
+from pedstate.atomic import replacing
+
+
+def export(ckpt_path: str | Path, output: str | Path = "model.onnx", opset: int = 17,
+           tolerance: float = 1e-5) -> dict:
+    """Write model.onnx/.json/.npz; returns the JSON metadata (with the self-check's differences)."""
+    from pedstate.model.checkpoint import load_checkpoint
+    from pedstate.online.numpy_net import NumpyNet
+    from pedstate.online.onnx_net import OnnxNet
+    from pedstate.online.step import TorchBackend, fold_weights, state_size, to_onnx
+
+    net, features, _ = load_checkpoint(ckpt_path)  # refuses non-finite weights, naming the tensor
+    out = Path(output)
+    if out.suffix != ".onnx":
+        raise ValueError(f"output={output}: the model file must end in .onnx")
+    meta_path, npz_path = out.with_suffix(".json"), out.with_suffix(".npz")
+    weights = fold_weights(net)
+    dims = net.config.group_dims
+    starts = np.cumsum([0, *dims.values()])
+    S = state_size(net.hparams())
+    # All three files are written to temporary names and checked; only then renamed together, so
+    # a failure leaves an earlier export whole, never a mix of old and new files.
+    with replacing(out, npz_path, meta_path) as (onnx_tmp, npz_tmp, meta_tmp):
+        onnx_tmp.write_bytes(to_onnx(net, opset))
+        with open(npz_tmp, "wb") as f:  # a file object: np.savez would append .npz to a name
+            np.savez(f, rnn=np.array(net.config.rnn), **weights)
+        meta = {
+            "format": "pedstate.online/1", "checkpoint": str(ckpt_path), "features": asdict(features),
+            "net": net.hparams(), "groups": list(dims),
+            "columns": {g: [int(a), int(b)] for g, a, b in zip(dims, starts[:-1], starts[1:])},
+            "inputs": {"features": ["n", int(starts[-1])], "state": ["n", S]},
+            "outputs": {"p_walking": ["n"], "state_out": ["n", S]},
+            "state_layout": "per pedestrian: h of layers 0..L-1, then c of layers 0..L-1 for an LSTM",
+            "numpy_weights": npz_path.name,
+            # what from_export checks: these files belong together (no mix of two exports)
+            "sha256": {out.name: file_hash(onnx_tmp), npz_path.name: file_hash(npz_tmp)},
+        }
+        exported = {"onnx": OnnxNet(onnx_tmp), "numpy": NumpyNet(weights, net.config.rnn)}
+        meta["check"] = check(TorchBackend(net), exported, int(starts[-1]), S, tolerance)
+        meta_tmp.write_text(json.dumps(meta, indent=2))
+    return meta
+
+
+def file_hash(path: Path) -> str:
+    return hashlib.sha256(Path(path).read_bytes()).hexdigest()
+
+
+def check(reference, backends: dict, D: int, S: int, tolerance: float, n: int = 64) -> dict:
+    """Max |difference| of p_walking and state to the reference on random inputs; raises above tolerance."""
+    rng = np.random.default_rng(0)
+    x, s = rng.normal(size=(n, D)).astype(np.float32), rng.normal(0, 0.5, (n, S)).astype(np.float32)
+    p_ref, s_ref = reference.step(x, s)
+    diffs = {}
+    if not (np.isfinite(p_ref).all() and np.isfinite(s_ref).all()):
+        raise ValueError("the model's own outputs are not finite on the self-check's inputs: nothing to export")
+    for name, b in backends.items():
+        p, st = b.step(x, s)
+        diffs[name] = float(max(np.abs(p - p_ref).max(), np.abs(st - s_ref).max()))
+        if not diffs[name] <= tolerance:  # written so that NaN fails too
+            raise ValueError(f"exported {name} backend differs from torch by {diffs[name]:.2e} > tolerance={tolerance}")
+    return diffs

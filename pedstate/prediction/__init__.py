@@ -1,0 +1,3 @@
+"""Causal predictions: of whole featurised tracks by the network (``batch``), and of
+pose-estimator files streamed through the online estimator (``stream``:
+``python -m pedstate.predict``)."""

@@ -1,0 +1,172 @@
+"""Per-frame walking/standing for pose-estimator output, streamed as it would be online
+(``python -m pedstate.predict input=<poses> output=preds.csv [ckpt_path=...]``; without
+``ckpt_path``, the shipped model: ``pedstate.pretrained``).
+
+Writes one row per (clip, track, frame): ``clip,track,frame,p_walking,state``. A clip is an
+AlphaPose file (its stem) or an OpenPose directory (its name); a track is the input's track id
+(AlphaPose ``idx``, OpenPose ``person_id``), or where the input has none, tracks linked online
+(``tracks.linking.link_detections``: one-to-one assignment on box overlap and keypoint
+similarity). Predictions are causal: the streaming estimator runs through each clip frame by
+frame, as it would online.
+"""
+
+from __future__ import annotations
+
+import csv
+import logging
+from collections import defaultdict
+from pathlib import Path
+
+import numpy as np
+from omegaconf import DictConfig
+
+from pedstate.atomic import replacing
+from pedstate.errors import InputError
+
+log = logging.getLogger(__name__)
+HEADER = ["clip", "track", "frame", "p_walking", "state"]
+
+
+def find_clips(path: Path, fmt: str = "auto") -> list[tuple[str, str, Path]]:
+    """(clip name, format, path) for each clip under ``input``."""
+    if not path.exists():
+        raise InputError(path, "input", "not found", "pass input=<AlphaPose JSON | directory of them | OpenPose dir>")
+    if path.is_file():
+        return [(path.stem, "alphapose" if fmt == "auto" else fmt, path)]
+    files = sorted(path.glob("*.json"))
+    if fmt == "openpose" or (fmt == "auto" and files and is_openpose(files[0])):
+        return [(path.name, "openpose", path)]
+    if files:
+        return [(f.stem, "alphapose" if fmt == "auto" else fmt, f) for f in files]
+    dirs = sorted(d for d in path.iterdir() if d.is_dir() and any(d.glob("*.json")))
+    if dirs and fmt in ("auto", "openpose"):
+        return [(d.name, "openpose", d) for d in dirs]
+    raise InputError(path, "input", "no pose files (*.json) in this directory or its subdirectories")
+
+
+def is_openpose(path: Path) -> bool:
+    if path.name.endswith("_keypoints.json"):
+        return True
+    with open(path) as f:
+        return f.read(64).lstrip().startswith("{")  # OpenPose: one object per frame; AlphaPose: a list
+
+
+def clip_tracks(detections, clip: str, linking, path: Path | str = "", skips: dict | None = None):
+    """Tracks from the input's ids where every detection has one, else linked with the settings
+    ``linking.max_gap``, ``linking.min_similarity`` and ``linking.min_length`` (a config)."""
+    from pedstate.tracks.linking import link_detections
+
+    if not detections or any(d.track_id is None for d in detections):
+        tracks = link_detections(detections, linking.min_similarity, linking.max_gap, video=clip,
+                                 min_length=linking.min_length)
+        return tracks, "linked by box and keypoint assignment"
+    return tracks_by_id(detections, clip, path, skips), "input track ids"
+
+
+def tracks_by_id(detections, clip: str, path: Path | str = "", skips: dict | None = None) -> list:
+    """One track per input track id. Two detections of one id in one frame are an error naming
+    the file (``skips`` None: ``strict=true``); with ``skips`` the best-scoring one is kept and
+    the others counted."""
+    from pedstate.tracks.detections import skip_or_raise
+    from pedstate.tracks.track import UNKNOWN, Track
+
+    by_id = defaultdict(dict)
+    for d in detections:
+        best = by_id[d.track_id].get(d.frame)
+        if best is not None:
+            err = InputError(path, f"track idx {d.track_id} frame {d.frame}", "two detections of one track in one frame",
+                             "give each frame one detection per idx, or pass strict=false to keep the best-scoring")
+            skip_or_raise(err, skips, "duplicate_frame")
+        if best is None or d.score > best.score:
+            by_id[d.track_id][d.frame] = d
+    tracks = []
+    for tid, per_frame in sorted(by_id.items()):
+        dets = [per_frame[f] for f in sorted(per_frame)]
+        tracks.append(Track(clip, str(tid), [d.frame for d in dets], np.stack([d.keypoints for d in dets]),
+                            np.stack([d.box for d in dets]), np.full(len(dets), UNKNOWN), np.ones(len(dets), bool)))
+    return tracks
+
+
+def stream_clip(estimator, tracks) -> tuple[list[np.ndarray], list[np.ndarray]]:
+    """p_walking and the state (walking, bool) for every frame of every track, by feeding the clip
+    frame by frame to an estimator built with ``hysteresis`` (the states it keeps per track)."""
+    estimator.reset()
+    frames = np.concatenate([t.frames for t in tracks])
+    owner = np.concatenate([np.full(len(t), i) for i, t in enumerate(tracks)])
+    kp, boxes = np.concatenate([t.keypoints for t in tracks]), np.concatenate([t.boxes for t in tracks])
+    order = np.argsort(frames, kind="stable")
+    p, walking = np.empty(len(frames), np.float32), np.empty(len(frames), bool)
+    cuts = np.flatnonzero(np.diff(frames[order])) + 1
+    for rows in np.split(order, cuts):
+        p[rows] = estimator.update_arrays(int(frames[rows[0]]), owner[rows], kp[rows], boxes[rows])
+        walking[rows] = estimator.walking(owner[rows])
+    ends = np.cumsum([len(t) for t in tracks])[:-1]
+    return np.split(p, ends), np.split(walking, ends)
+
+
+def predict_files(cfg: DictConfig) -> int:
+    """Write ``cfg.output`` (HEADER's columns) for every clip under ``cfg.input``; returns the rows written."""
+    from pedstate.online import OnlineEstimator
+    from pedstate.tracks.formats import READERS
+
+    if cfg.format not in ("auto", *READERS):
+        raise InputError("config", "format", f"unknown pose format {cfg.format!r}", f"choose from {['auto', *READERS]}")
+    hysteresis = states(cfg)
+    clips = find_clips(Path(cfg.input), cfg.format)  # before the model: a wrong path fails at once
+    out = Path(cfg.output)
+    check_output(out, Path(cfg.input), clips)
+    if cfg.ckpt_path:
+        est = OnlineEstimator.from_checkpoint(cfg.ckpt_path, cfg.backend, cfg.max_age, cfg.image_width, hysteresis)
+    else:
+        est = OnlineEstimator.from_pretrained(cfg.backend, cfg.max_age, cfg.image_width, hysteresis)
+    n_rows = 0
+    # Rows go to a temporary file renamed onto output only when every clip is done: an error
+    # leaves an existing output as it was, never a partial or emptied one.
+    with replacing(out) as (tmp,), open(tmp, "w", newline="") as f:
+        writer = csv.writer(f)
+        writer.writerow(HEADER)
+        for k, (clip, fmt, path) in enumerate(clips, 1):
+            skips = None if cfg.strict else {}
+            tracks, how = clip_tracks(READERS[fmt](path, skips), clip, cfg, path, skips)
+            tracks = [t for t in tracks if len(t)]
+            probs, walking_states = stream_clip(est, tracks) if tracks else ([], [])
+            if probs and not all(np.isfinite(p).all() for p in probs):
+                raise InputError(cfg.ckpt_path, "model output", f"non-finite p_walking on clip {clip} ({path})",
+                                 "the model is broken: use a checkpoint of a healthy run, or re-export it")
+            for t, p, walking in zip(tracks, probs, walking_states):
+                writer.writerows([clip, t.track_id, int(fr), f"{q:.6f}", "walking" if w else "standing"]
+                                 for fr, q, w in zip(t.frames, p, walking))
+                n_rows += len(t)
+            log.info("[%d/%d] %s (%s): %d tracks (%s), %d frames%s", k, len(clips), clip, fmt, len(tracks), how,
+                     sum(len(t) for t in tracks), f"; skipped {skips}" if skips else "")
+    log.info("wrote %d rows to %s", n_rows, out)
+    return n_rows
+
+
+def states(cfg: DictConfig):
+    """The state rule: ``hysteresis`` if given, else the plain threshold (a band of width 0)."""
+    from pedstate.online.hysteresis import Hysteresis
+
+    key, values = ("hysteresis", cfg.hysteresis) if cfg.get("hysteresis") else \
+        ("threshold", {"enter": cfg.threshold, "leave": cfg.threshold})
+    numbers = lambda vs: all(type(v) in (int, float) for v in vs)  # noqa: E731 (no strings, no booleans)
+    if not (isinstance(values, (dict, DictConfig)) and set(values) == {"enter", "leave"} and numbers(values.values())):
+        given = values if key == "hysteresis" else cfg.threshold
+        raise InputError("config", key, f"must be a number in [0, 1] ({{enter: ..., leave: ...}} for hysteresis), "
+                         f"got {given!r}", "e.g. threshold=0.5 or hysteresis={enter:0.8,leave:0.2}")
+    try:
+        return Hysteresis(**dict(values))
+    except (TypeError, ValueError) as err:
+        raise InputError("config", key, str(err), "e.g. threshold=0.5 or hysteresis={enter:0.8,leave:0.2}") from None
+
+
+def check_output(out: Path, input_path: Path, clips) -> None:
+    """Refuse an output that would overwrite the input: the two swapped or given the same path."""
+    inputs = {input_path.resolve(), *(p.resolve() for _, _, p in clips)}
+    target = out.resolve()
+    if target in inputs or any(parent in inputs and parent.is_file() for parent in target.parents):
+        raise InputError(out, "output", f"is the input ({input_path}): writing it would destroy the poses",
+                         "pass output=<a new .csv path>, e.g. output=preds.csv")
+    if target.suffix == ".json" and input_path.is_dir() and input_path.resolve() in target.parents:
+        raise InputError(out, "output", "a .json inside the input directory would be read as a clip next time",
+                         "pass output=<a .csv path outside the input directory>")

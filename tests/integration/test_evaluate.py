@@ -1,0 +1,62 @@
+"""`python -m pedstate.evaluate ckpt_path=...` on a training run's checkpoint: the run's own test, again."""
+
+from __future__ import annotations
+
+import json
+from pathlib import Path
+
+import pytest
+
+from tests.helpers.cli import TINY, run_cli
+
+
+@pytest.fixture(scope="module")
+def trained(tmp_path_factory) -> Path:
+    base = tmp_path_factory.mktemp("evaluate")
+    run_cli("pedstate.train", *TINY, "trainer.max_epochs=1", "plots=true", f"hydra.run.dir={base}/run",
+            cache=base / "cache")
+    return base
+
+
+def test_evaluate_cli_reproduces_the_training_test(trained):
+    run = trained / "run"
+    train_metrics = json.loads((run / "metrics.json").read_text())
+    proc = run_cli("pedstate.evaluate", f"ckpt_path={train_metrics['best_checkpoint']}", f"hydra.run.dir={trained}/ev",
+                   cache=trained / "cache")
+    ev = json.loads((trained / "ev" / "metrics.json").read_text())
+    test = {k: v for k, v in train_metrics["test"].items() if k != "loss"}  # evaluate computes no loss
+    assert ev["metrics"] == pytest.approx(test, abs=1e-5)  # same frames, same predictions
+    assert ev["majority_baseline"] == pytest.approx(train_metrics["majority_baseline"])
+    for key in ("confusion_matrix", "ece", "transition_latency_frames", "flicker", "slices"):
+        assert key in ev, key
+    sliced = train_metrics["evaluation"]["slices"]  # the training run slices its test frames too
+    assert {g: sorted(v) for g, v in sliced.items()} == {g: sorted(v) for g, v in ev["slices"].items()}
+    for group, slices in ev["slices"].items():
+        for name, m in slices.items():
+            assert sliced[group][name].pop("undefined", None) == m.pop("undefined", None)
+            assert sliced[group][name] == pytest.approx(m, abs=1e-5), (group, name)
+    assert sum(map(sum, ev["confusion_matrix"]["counts"])) == ev["metrics"]["frames"]
+    assert {Path(p).name for p in ev["plots"]} == {"confusion_matrix.png", "pr_curve.png", "reliability.png",
+                                                    "timelines.png", "slices.png"}
+    assert all(Path(p).stat().st_size > 10_000 for p in ev["plots"])
+    assert "balanced accuracy" in proc.stderr + proc.stdout
+
+
+def test_training_run_logs_figures_to_tensorboard(trained):
+    from tensorboard.backend.event_processing.event_accumulator import EventAccumulator
+
+    run = trained / "run"
+    assert (run / "plots" / "timelines.png").is_file()
+    tags = set()
+    for events in (run / "tensorboard").glob("events.out.tfevents.*"):
+        tags |= set(EventAccumulator(str(events)).Reload().Tags()["images"])
+    assert {"test/confusion_matrix", "test/pr_curve", "test/reliability", "test/timelines", "test/slices"} <= tags
+    status = json.loads((run / "status.json").read_text())
+    assert status["status"] == "completed"
+
+
+def test_evaluate_cli_makes_its_own_run_directory(trained, tmp_path):
+    ckpt = json.loads((trained / "run" / "metrics.json").read_text())["best_checkpoint"]
+    run_cli("pedstate.evaluate", f"ckpt_path={ckpt}", "plots=false", cache=trained / "cache", cwd=tmp_path)
+    (run,) = (tmp_path / "outputs" / "evaluate" / "runs").iterdir()
+    assert ":" not in run.name and json.loads((run / "metrics.json").read_text())["metrics"]["frames"] > 0

@@ -1,0 +1,256 @@
+"""The streaming estimator against the batch model on the same tracks (births, deaths, gaps, missing joints)."""
+
+from __future__ import annotations
+
+import numpy as np
+import pytest
+import torch
+
+from pedstate.features import extract
+from pedstate.online import OnlineEstimator, kernels
+from pedstate.online.fast_net import FastNet
+from pedstate.online.numpy_net import NumpyNet
+from pedstate.online.onnx_net import OnnxNet
+from pedstate.online.step import TorchBackend, fold_weights, to_onnx
+from tests.helpers.checkpoints import CONFIGS, make_net
+from tests.helpers.tracks import make_track
+
+FRAMES = 60
+needs_numba = pytest.mark.skipif(not kernels.AVAILABLE, reason="the fast backend needs numba")
+BACKENDS = ["torch", "numpy", "onnx", pytest.param("fast", marks=needs_numba)]
+
+
+def backend(net, name):
+    if name == "torch":
+        return TorchBackend(net)
+    if name == "numpy":
+        return NumpyNet(fold_weights(net), net.config.rnn)
+    if name == "fast":
+        return FastNet(fold_weights(net), net.config.rnn)
+    return OnnxNet(to_onnx(net))
+
+
+def batch_p(net, track, cfg) -> np.ndarray:
+    """The reference: MotionStateNet.forward over the whole track."""
+    feats = {g: torch.from_numpy(x)[None] for g, x in extract(track, cfg).items()}
+    with torch.no_grad():
+        logits, _ = net(feats, torch.ones(1, len(track), dtype=torch.bool))
+    return logits.softmax(-1)[0, :, 1].numpy()
+
+
+def scene() -> dict:
+    """Track id -> (full track over all frames, observed frame numbers).
+
+    Births and deaths mid-stream, gaps of a few frames, missing joints, one frame with no pose,
+    and id 3 that dies (unseen > max_age) and comes back as a new track.
+    """
+    rng = np.random.default_rng(1)
+    spans = {1: np.arange(0, 60), 2: np.r_[5:20, 23:40], 3: np.r_[10:25, 40:58], 4: np.r_[30:60],
+             5: np.r_[0:12, 13:14, 16:50]}
+    out = {}
+    for tid, frames in spans.items():
+        tr = make_track(FRAMES, walking=tid % 2 == 1, seed=tid, offset=(100.0 * tid, 200.0 + 10 * tid))
+        kp = tr.keypoints
+        kp[rng.random((FRAMES, 17)) < 0.15, 2] = 0.0  # missing joints
+        kp[FRAMES // 2, :, 2] = 0.0  # a frame with no pose at all
+        out[tid] = (tr, frames)
+    return out
+
+
+def observed(track, frames):
+    from pedstate.tracks.track import Track
+
+    return Track(track.video, track.track_id, frames, track.keypoints[frames], track.boxes[frames],
+                 track.labels[frames], track.pose_mask[frames])
+
+
+def stream(est, tracks) -> dict:
+    got = {tid: {} for tid in tracks}
+    for f in range(FRAMES):
+        ids = [tid for tid, (_, frames) in tracks.items() if f in frames]
+        kp = np.stack([tracks[t][0].keypoints[f] for t in ids]) if ids else np.zeros((0, 17, 3), np.float32)
+        bx = np.stack([tracks[t][0].boxes[f] for t in ids]) if ids else np.zeros((0, 4), np.float32)
+        for t, p in zip(ids, est.update_arrays(f, np.array(ids, np.int64), kp, bx)):
+            got[t][f] = p
+    return got
+
+
+@pytest.mark.parametrize("rnn", ["gru", "lstm"])
+@pytest.mark.parametrize("features", list(CONFIGS))
+@pytest.mark.parametrize("name", BACKENDS)
+def test_stream_equals_batch(features, rnn, name):
+    cfg, net = CONFIGS[features], make_net(CONFIGS[features], rnn, seed=len(features))
+    tracks = scene()
+    est = OnlineEstimator(backend(net, name), cfg, list(net.config.group_dims), max_age=10, capacity=2)
+    got = stream(est, tracks)
+    for tid, (tr, frames) in tracks.items():
+        # id 3 is unseen for 15 frames > max_age: its second life is a separate batch track.
+        lives = [frames[frames < 25], frames[frames >= 40]] if tid == 3 else [frames]
+        for life in lives:
+            ref = batch_p(net, observed(tr, life), cfg)
+            out = np.array([got[tid][f] for f in life])
+            np.testing.assert_allclose(out, ref, atol=1e-5, err_msg=f"track {tid}")
+    assert np.ptp(np.concatenate([list(g.values()) for g in got.values()])) > 1e-3  # far above the tolerance: the parity check can fail
+
+
+@pytest.mark.parametrize("rnn", ["gru", "lstm"])
+def test_backends_agree_on_two_layers(rnn):
+    cfg = CONFIGS["pose_box"]
+    net = make_net(cfg, rnn, num_layers=2, hidden_size=32)
+    rng = np.random.default_rng(0)
+    x = rng.normal(size=(300, sum(net.config.group_dims.values()))).astype(np.float32)
+    s = rng.normal(size=(300, 2 * 32 * (2 if rnn == "lstm" else 1))).astype(np.float32)
+    names = ["torch", "numpy", "onnx"] + (["fast"] if kernels.AVAILABLE else [])
+    outs = [backend(net, name).step(x, s) for name in names]
+    for p, st in outs[1:]:
+        np.testing.assert_allclose(p, outs[0][0], atol=1e-5)
+        np.testing.assert_allclose(st, outs[0][1], atol=1e-5)
+
+
+@needs_numba
+@pytest.mark.parametrize("rnn", ["gru", "lstm"])
+def test_fast_tiles_equal_the_whole_matrix_path(rnn, monkeypatch):
+    """The tiled layer pass (sgemm from compiled code, 64 rows a tile: 300 rows end in a partial tile)
+    against the whole-matrix np.matmul path that runs where NumPy's OpenBLAS is not found."""
+    from pedstate.online import fast_net
+
+    if fast_net._layer is None:
+        pytest.skip("NumPy's OpenBLAS sgemm not found: only the whole-matrix path exists here")
+    net = make_net(CONFIGS["pose_box"], rnn, num_layers=2, hidden_size=32)
+    rng = np.random.default_rng(1)
+    x = rng.normal(size=(300, sum(net.config.group_dims.values()))).astype(np.float32)
+    s = rng.normal(size=(300, 2 * 32 * (2 if rnn == "lstm" else 1))).astype(np.float32)
+    tiled = backend(net, "fast").step(x, s)
+    monkeypatch.setattr(fast_net, "_layer", None)
+    whole = backend(net, "fast").step(x, s)
+    for a, b in zip(tiled, whole):
+        np.testing.assert_allclose(a, b, atol=1e-6)
+    assert np.ptp(tiled[0]) > 1e-3  # outputs that differ row to row: a wrong tile offset would show
+
+
+def test_dict_api_and_expiry():
+    cfg = CONFIGS["pose_box"]
+    net = make_net(cfg)
+    a = OnlineEstimator(backend(net, "numpy"), cfg, max_age=2)
+    b = OnlineEstimator(backend(net, "numpy"), cfg, max_age=2)
+    tracks = {"ped_a": make_track(10, seed=1), "ped_b": make_track(10, seed=2, offset=(900.0, 300.0))}
+    for f in range(6):
+        present = list(tracks) if f < 3 else ["ped_a"]
+        out = a.update(f, {t: tracks[t].keypoints[f] for t in present}, {t: tracks[t].boxes[f] for t in present})
+        arr = b.update_arrays(f, np.array(present), np.stack([tracks[t].keypoints[f] for t in present]),
+                              np.stack([tracks[t].boxes[f] for t in present]))
+        assert list(out) == present
+        np.testing.assert_allclose(list(out.values()), arr, atol=1e-7)
+    assert list(a.tracks) == ["ped_a"]  # ped_b last seen at frame 2, dropped at frame 5 (> 2 frames)
+
+
+@pytest.mark.parametrize("gap", [1, 4])  # max_age 2: a gap of 4 frames drops every track
+def test_same_ids_as_last_frame_equal_the_general_lookup(gap):
+    """The repeated-ids fast path (last call's ids again) against the general one (the ids reordered)."""
+    cfg = CONFIGS["all"]
+    net = make_net(cfg)
+    name = "fast" if kernels.AVAILABLE else "numpy"
+    same, mixed = (OnlineEstimator(backend(net, name), cfg, max_age=2) for _ in range(2))
+    tracks = [make_track(12, walking=i % 2 == 0, seed=i) for i in range(5)]
+    ids = np.array([11, 4, 7, 30, 2])
+    frames = [0, 1, 2, 2 + gap, 3 + gap, 3 + 2 * gap]
+    for k, f in enumerate(frames):
+        kp = np.stack([t.keypoints[k] for t in tracks])
+        order = np.roll(np.arange(5), k)  # a different order each call: never the fast path
+        p_same = same.update_arrays(f, ids, kp)
+        p_mixed = mixed.update_arrays(f, ids[order], kp[order])
+        np.testing.assert_allclose(p_same[order], p_mixed, atol=1e-7, err_msg=f"frame {f}")
+        if k == 3:
+            fresh = OnlineEstimator(backend(net, name), cfg).update_arrays(f, ids, kp)
+            assert np.array_equal(p_same, fresh) == (gap > 2)  # dropped tracks start afresh
+        if k == 4:
+            same.update_arrays(f + 0.5, ids[:0], kp[:0])  # an empty frame in between
+
+
+def test_bad_calls_are_named():
+    cfg = CONFIGS["pose_box"]
+    est = OnlineEstimator(backend(make_net(cfg), "numpy"), cfg)
+    kp, bx = make_track(2).keypoints, make_track(2).boxes
+    est.update_arrays(3, [1, 2], kp, bx)
+    with pytest.raises(ValueError, match="frames must increase"):
+        est.update_arrays(3, [1, 2], kp, bx)
+    with pytest.raises(ValueError, match="appears twice"):
+        est.update_arrays(4, [1, 1], kp, bx)  # a known id twice
+    with pytest.raises(ValueError, match="appears twice"):
+        est.update_arrays(4, [9, 9], kp, bx)  # a new id twice
+    assert list(est.tracks) == [1, 2]  # a refused call changes nothing
+    with pytest.raises(ValueError, match="box group needs boxes"):
+        est.update_arrays(5, [1, 2], kp)
+    with pytest.raises(ValueError, match=r"\(N, 17, 3\)"):
+        est.update_arrays(6, [1], kp, bx[:1])
+    with pytest.raises(KeyError, match="no box"):
+        est.update(7, {1: kp[0], 2: kp[1]}, {1: bx[0]})
+
+
+@needs_numba
+@pytest.mark.parametrize("features", ["all", "no_dynamic", "pose_box"])
+def test_jit_features_equal_extract(features):
+    """The compiled feature pass against ``features.extract`` (pose.py) on each track's observed frames."""
+    from pedstate.online.feature_stream import FeatureStream
+
+    cfg = CONFIGS[features]
+    tracks = scene()
+    tr = tracks[2][0]
+    tr.keypoints[7, 11, :2] = tr.keypoints[7, 12, :2]  # hips on top of each other (side view)
+    tr.keypoints[8, 13, :2] = tr.keypoints[8, 11, :2]  # a thigh of length 0: atan2(0, 0)
+    fs = FeatureStream(cfg, capacity=2, jit=True)
+    slot = {tid: i for i, tid in enumerate(tracks)}
+    fs.resize(len(tracks))
+    got = {tid: [] for tid in tracks}
+    for f in range(FRAMES):
+        ids = [tid for tid, (_, frames) in tracks.items() if f in frames]
+        if not ids:
+            continue
+        kp = np.stack([tracks[t][0].keypoints[f] for t in ids])
+        bx = np.stack([tracks[t][0].boxes[f] for t in ids])
+        first = np.array([f == tracks[t][1][0] for t in ids])
+        rows = fs.step(kp, bx, first, np.array([slot[t] for t in ids]))
+        for t, row in zip(ids, rows):
+            got[t].append(row.copy())
+    for tid, (tr, frames) in tracks.items():
+        ref = np.concatenate(list(extract(observed(tr, frames), cfg).values()), axis=1)
+        np.testing.assert_allclose(np.array(got[tid]), ref, rtol=1e-6, atol=1e-6, err_msg=f"track {tid}")
+
+
+def test_kernel_math_matches_numpy():
+    """The written-out transcendentals (plain Python where numba is absent) against NumPy."""
+    from pedstate.features.pose import wrap
+
+    rng = np.random.default_rng(0)
+    y, x = rng.normal(size=500) * 10.0 ** rng.integers(-3, 4, 500), rng.normal(size=500)
+    zeros = [(a, b) for a in (0.0, -0.0, 1.0) for b in (0.0, -0.0, -1.0)]
+    for yy, xx in [*zip(y, x), *zeros]:
+        got, want = kernels.atan2(yy, xx), np.arctan2(yy, xx)
+        assert abs(got - want) <= 1e-15 and np.signbit(got) == np.signbit(want), (yy, xx)
+    a = np.linspace(-10, 10, 801).astype(np.float32)
+    assert max(abs(float(kernels.tanh32(v)) - np.tanh(float(v))) for v in a) < 4e-7
+    d = rng.uniform(-2.99 * np.pi, 2.99 * np.pi, 500)
+    np.testing.assert_allclose([kernels.wrap(v) for v in d], wrap(d), atol=1e-15)
+
+
+def test_without_numba_everything_imports_and_numpy_is_the_default():
+    code = """
+import sys
+sys.modules["numba"] = None  # import numba now fails
+import pedstate.online.pose_kernel, pedstate.online.fast_net as fast
+from pedstate.online import kernels
+from pedstate.online.estimator import default_backend
+assert not kernels.AVAILABLE and default_backend() == "numpy"
+try:
+    fast.FastNet({}, "gru")
+except ImportError as err:
+    assert "numba" in str(err)
+else:
+    raise AssertionError("FastNet started without numba")
+"""
+    import subprocess
+    import sys
+    from pathlib import Path
+
+    root = Path(__file__).resolve().parents[3]
+    subprocess.run([sys.executable, "-c", code], cwd=root, check=True, timeout=120)
