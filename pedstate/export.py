@@ -17,10 +17,10 @@ log = logging.getLogger(__name__)
 
 @command("export")
 def main(cfg) -> None:
+    from pedstate.locations import pretrained_checkpoint
     from pedstate.online.export import export
-    from pedstate.pretrained import checkpoint_path
 
-    meta = export(cfg.ckpt_path or checkpoint_path(), cfg.output, cfg.opset, cfg.tolerance)
+    meta = export(cfg.ckpt_path or pretrained_checkpoint(), cfg.output, cfg.opset, cfg.tolerance)
     out = Path(cfg.output)
     log.info("wrote %s, %s, %s (groups %s, %d inputs, state %d); max difference to torch: %s", out,
              out.with_suffix(".json"), out.with_suffix(".npz"), meta["groups"], meta["inputs"]["features"][1],

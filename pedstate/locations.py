@@ -1,4 +1,4 @@
-"""Where pedstate finds its configs and sweeps, and where it keeps its caches.
+"""Where pedstate finds its configs, sweeps and shipped model, and where it keeps its caches.
 
 Light on purpose (standard library and platformdirs only): the compiled kernels ask it for their
 cache before numba is imported, and every entry point imports it.
@@ -6,6 +6,9 @@ cache before numba is imported, and every entry point imports it.
 - Configs and sweeps: ``pedstate/conf`` and ``pedstate/sweeps`` inside an installed wheel; in a
   source checkout (editable install, or ``PYTHONPATH``) the ``conf/`` and ``sweeps/`` at the top
   of the repository. ``PEDSTATE_SWEEPS`` points the sweeps elsewhere.
+- The shipped model: the files in ``pedstate/pretrained/`` (written by ``python -m
+  pedstate.pretrained``), which predict, evaluate, export and ``OnlineEstimator.from_pretrained``
+  use when no checkpoint is given.
 - Caches: ``PEDSTATE_CACHE`` if set, else the platform's user cache directory
   (``$XDG_CACHE_HOME/pedstate``, by default ``~/.cache/pedstate`` on Linux), whatever the cwd.
 
@@ -15,6 +18,8 @@ Example:
     (True, True)
     >>> cache_dir().is_absolute() or "PEDSTATE_CACHE" in os.environ
     True
+    >>> [p.name for p in pretrained_files()]
+    ['model.onnx', 'model.json', 'model.npz', 'model.ckpt', 'config.yaml', 'metrics.json']
 """
 
 from __future__ import annotations
@@ -26,7 +31,11 @@ from pathlib import Path
 
 import platformdirs
 
+from pedstate.errors import InputError
+
 PACKAGE = Path(__file__).resolve().parent
+PRETRAINED = PACKAGE / "pretrained"
+PRETRAINED_FILES = ("model.onnx", "model.json", "model.npz", "model.ckpt", "config.yaml", "metrics.json")
 
 
 def _packaged_or_checkout(name: str) -> Path:
@@ -48,6 +57,26 @@ def sweeps_dir() -> Path:
 def cache_dir() -> Path:
     """Generated data, parsed annotations, features and compiled kernels, shared by every run."""
     return Path(os.environ.get("PEDSTATE_CACHE") or platformdirs.user_cache_dir("pedstate", appauthor=False))
+
+
+def pretrained_files(directory: Path = PRETRAINED) -> list[Path]:
+    """The shipped model's files, in ``PRETRAINED_FILES`` order; an error naming the missing ones
+    where the install lacks them."""
+    missing = [n for n in PRETRAINED_FILES if not (directory / n).is_file()]
+    if missing:
+        raise InputError(directory, "shipped model", f"incomplete: {', '.join(missing)} missing",
+                         "reinstall pedstate, rebuild it with python -m pedstate.pretrained, or pass ckpt_path=")
+    return [directory / n for n in PRETRAINED_FILES]
+
+
+def pretrained_export() -> Path:
+    """model.onnx of the shipped model (model.json and model.npz beside it)."""
+    return pretrained_files()[0]
+
+
+def pretrained_checkpoint() -> Path:
+    """model.ckpt of the shipped model."""
+    return pretrained_files()[3]
 
 
 # The kernels read constants from these modules too; numba only checks the kernel's own file

@@ -36,9 +36,9 @@ def data_config(cfg: DictConfig) -> DictConfig:
 
 def evaluate_checkpoint(cfg: DictConfig) -> float:
     if not cfg.ckpt_path:
-        from pedstate.pretrained import checkpoint_path
+        from pedstate.locations import pretrained_checkpoint
 
-        cfg.ckpt_path = str(checkpoint_path())
+        cfg.ckpt_path = str(pretrained_checkpoint())
     if cfg.get("input") is not None:  # labelled pose files instead of a data source
         from pedstate.evaluation.labelled import evaluate_files
 

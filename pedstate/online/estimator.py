@@ -22,8 +22,8 @@ import numpy as np
 from pedstate.errors import InputError
 from pedstate.features import FeatureConfig
 from pedstate.features.groups import POSE_GROUPS
-from pedstate.online.feature_stream import FeatureStream
 from pedstate.online import kernels
+from pedstate.online.feature_stream import FeatureStream
 from pedstate.online.hysteresis import Hysteresis
 from pedstate.online.slots import SlotTable
 from pedstate.tracks.track import MAX_COORD, guard_keypoints
@@ -110,9 +110,9 @@ class OnlineEstimator:
             >>> sorted(est.groups)
             ['angle', 'angle_dynamic', 'distance', 'position', 'scale']
         """
-        from pedstate.pretrained import export_path
+        from pedstate.locations import pretrained_export
 
-        return cls.from_export(export_path(), backend, max_age, image_width, hysteresis)
+        return cls.from_export(pretrained_export(), backend, max_age, image_width, hysteresis)
 
     @classmethod
     def from_export(cls, path: str | Path, backend: str = "onnx", max_age: int = 30,

@@ -11,12 +11,12 @@ import sys
 from pathlib import Path
 
 from pedstate.cli import user_facing
-from pedstate.pretrained import DIR, NAMES
+from pedstate.locations import PRETRAINED, PRETRAINED_FILES
 
 
 def main(argv=None) -> int:
     ap = argparse.ArgumentParser(prog="python -m pedstate.pretrained", description=__doc__.splitlines()[0])
-    ap.add_argument("--output", type=Path, default=DIR, help="where the six files go (default: the package)")
+    ap.add_argument("--output", type=Path, default=PRETRAINED, help="where the six files go (default: the package)")
     ap.add_argument("overrides", nargs="*", help="training overrides, e.g. data.num_videos=120")
     args = ap.parse_args(argv)
     with user_facing("train"):
@@ -24,7 +24,7 @@ def main(argv=None) -> int:
 
         metrics = build(args.output, args.overrides)
     test = metrics.get("test", {})
-    print(f"wrote {', '.join(NAMES)} to {args.output}; test balanced accuracy {test.get('balanced_accuracy')}")
+    print(f"wrote {', '.join(PRETRAINED_FILES)} to {args.output}; test balanced accuracy {test.get('balanced_accuracy')}")
     return 0
 
 

@@ -17,7 +17,7 @@ import sys
 import tempfile
 from pathlib import Path
 
-from pedstate.pretrained import NAMES
+from pedstate.locations import PRETRAINED_FILES
 
 # The default run, with the scale group (approach and retreat show where the legs move mostly in
 # depth: better on real people than the paper's four alone in 5 of 6 runs, within 0.01 on the
@@ -35,7 +35,7 @@ def strip_checkpoint(src: Path, dst: Path) -> None:
 
 
 def build(output: Path, overrides: list[str]) -> dict:
-    """Train, then write NAMES into ``output``; returns the run's metrics."""
+    """Train, then write PRETRAINED_FILES into ``output``; returns the run's metrics."""
     from pedstate.online.export import export
 
     output = Path(output)
@@ -60,6 +60,6 @@ def build(output: Path, overrides: list[str]) -> dict:
         metrics["trained_by"] = "python -m pedstate.pretrained " + " ".join(overrides)
         (new / "metrics.json").write_text(json.dumps(metrics, indent=2))
         output.mkdir(exist_ok=True)
-        for name in NAMES:  # all six written: only now replace the old ones, each rename atomic
+        for name in PRETRAINED_FILES:  # all six written: only now replace the old ones, each rename atomic
             os.replace(new / name, output / name)
     return metrics

@@ -7,8 +7,8 @@ import json
 import numpy as np
 import pytest
 
+from pedstate.locations import PRETRAINED_FILES, pretrained_checkpoint, pretrained_files
 from pedstate.online import OnlineEstimator
-from pedstate.pretrained import NAMES, checkpoint_path, files
 from tests.helpers.cli import TINY, run_cli
 from tests.helpers.files import people, read_csv, write_alphapose
 
@@ -18,7 +18,7 @@ def test_rebuilding_twice_gives_the_same_model(tmp_path):
     for out in outs:
         run_cli("pedstate.pretrained", "--output", str(out), *TINY, cache=tmp_path / "cache")
     for out in outs:
-        assert sorted(p.name for p in files(out)) == sorted(NAMES)
+        assert sorted(p.name for p in pretrained_files(out)) == sorted(PRETRAINED_FILES)
     a, b = (np.load(out / "model.npz") for out in outs)
     assert set(a.files) == set(b.files) and all(np.array_equal(a[k], b[k]) for k in a.files)
     ma, mb = (json.loads((out / "metrics.json").read_text()) for out in outs)
@@ -30,7 +30,7 @@ def test_predict_without_ckpt_path_uses_the_shipped_model(tmp_path):
     clip = write_alphapose(tmp_path / "clip.json", people())
     run_cli("pedstate.predict", f"input={clip}", f"output={tmp_path / 'shipped.csv'}", cache=tmp_path / "c")
     run_cli("pedstate.predict", f"input={clip}", f"output={tmp_path / 'torch.csv'}",
-            f"ckpt_path={checkpoint_path()}", "backend=torch", cache=tmp_path / "c")
+            f"ckpt_path={pretrained_checkpoint()}", "backend=torch", cache=tmp_path / "c")
     head, shipped = read_csv(tmp_path / "shipped.csv")
     _, ref = read_csv(tmp_path / "torch.csv")
     assert len(shipped) == len(ref) == sum(len(t) for t in people().values())
@@ -41,7 +41,7 @@ def test_predict_without_ckpt_path_uses_the_shipped_model(tmp_path):
 def test_export_without_ckpt_path_exports_the_shipped_model(tmp_path):
     out = tmp_path / "model.onnx"
     run_cli("pedstate.export", f"output={out}", f"hydra.run.dir={tmp_path / 'run'}", cache=tmp_path / "c")
-    ours, shipped = np.load(out.with_suffix(".npz")), np.load(files()[2])
+    ours, shipped = np.load(out.with_suffix(".npz")), np.load(pretrained_files()[2])
     assert set(ours.files) == set(shipped.files) and all(np.array_equal(ours[k], shipped[k]) for k in ours.files)
 
 

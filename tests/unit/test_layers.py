@@ -12,7 +12,7 @@ import pytest
 PACKAGE = Path(__file__).resolve().parents[2] / "pedstate"
 # Bottom to top. One entry per layer; a name is a top-level module or package of pedstate.
 LAYERS = [
-    "errors", "locations", "atomic", "progress", "cache", "pretrained",  # shared by every stage
+    "errors", "locations", "atomic", "progress", "cache",  # shared by every stage
     "tracks",       # source files -> tracks
     "synthetic",    # the embedded default, written as real source files
     "features",     # tracks -> features
@@ -28,7 +28,7 @@ LAYERS = [
     "cli",          # the command-line layer
 ]
 # The commands: each module here, and every package's __main__, may import anything below it.
-COMMANDS = {"train", "evaluate", "predict", "export", "report", "bench"}
+COMMANDS = {"train", "evaluate", "predict", "export", "report", "bench", "pretrained"}
 
 
 def module_name(path: Path) -> str:
