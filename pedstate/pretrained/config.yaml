@@ -17,6 +17,8 @@ data:
   seed: 0
   subsets: null
 loader:
+  _target_: pedstate.data.PoseDataModule
+  _partial_: true
   batch_size: 32
   eval_batch_size: 64
   max_len: 64
@@ -55,6 +57,27 @@ scheduler:
     _partial_: true
     step_size: 3000
     gamma: 0.9
+module:
+  _target_: pedstate.training.module.MotionStateModule
+  _convert_: all
+  net:
+    _target_: pedstate.model.MotionStateNet
+    embed_dim: 16
+    hidden_size: 64
+    num_layers: 1
+    rnn: gru
+    dropout: 0.5
+  optimizer:
+    _target_: torch.optim.Adam
+    _partial_: true
+    lr: 0.001
+    weight_decay: 0.0005
+  scheduler:
+    _target_: torch.optim.lr_scheduler.StepLR
+    _partial_: true
+    step_size: 3000
+    gamma: 0.9
+  scheduler_interval: step
 trainer:
   _target_: lightning.Trainer
   default_root_dir: <run>

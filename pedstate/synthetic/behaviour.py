@@ -79,6 +79,24 @@ def _footlock(body: Body, ch: dict, shift: np.ndarray) -> np.ndarray:
     return -(feet[rows + 1, low] - feet[rows, low])
 
 
+def step_width_adduction(rng: np.random.Generator, body: Body, leg: float, out_toe: float) -> float:
+    """The static hip angle (abduction +, radians) that puts the walking feet one step width apart.
+
+    Walkers set each foot down near the body's midline: the step width between the heel centres
+    is about 0.08-0.12 m in adults at their preferred speed (Murray, Drought & Kory 1964, "Walking
+    patterns of normal men", J. Bone Joint Surg. 46-A:335: ~8 cm; Donelan, Kram & Kuo 2001, Proc.
+    R. Soc. B 268:1985), much narrower than the hip keypoints (~0.19 m apart) and than a standing
+    stance, so the legs are adducted through the cycle: seen head-on or from behind, the feet
+    come together when walking and stand apart when standing. The out-toeing rotation of the
+    thigh (``out_toe``) swings the shank of the flexed knee inwards too, by about shank x
+    sin(knee) x sin(out_toe) per leg at the knee's mean flexion over the cycle (~24 deg); the
+    angle allows for it.
+    """
+    width = rng.uniform(0.06, 0.14) * body.height / 1.7
+    inward = body.shank * np.sin(gait.curve_mean("knee")) * np.sin(out_toe)
+    return float(np.arctan2(width + 2 * inward - body.hip_width, 2 * leg))
+
+
 def simulate_person(rng: np.random.Generator, T: int, fps: float, body: Body, speed: float,
                     heading: float, start_xy, kind: str, style: dict | None = None,
                     arm_activity: str | None = None) -> dict:
@@ -99,7 +117,7 @@ def simulate_person(rng: np.random.Generator, T: int, fps: float, body: Body, sp
     fr = gait.hip_frontal(phase, v, style["out_toe"], style["frontal_gain"])
     ch = {
         "hip_abd": (1 - A) * st["hip_abd"]
-        + A * (np.deg2rad(rng.uniform(1.0, 4.0)) + np.stack([-pel["sway_y"], pel["sway_y"]], 1) / leg)
+        + A * (step_width_adduction(rng, body, leg, style["out_toe"]) + np.stack([-pel["sway_y"], pel["sway_y"]], 1) / leg)
         + fr["hip_abd"],
         "hip_rot": fr["hip_rot"],  # standing keeps the out-toeing, walking adds the swing
         "pelvis_rot": (1 - a) * st["pelvis_rot"] + pel["pelvis_rot"],

@@ -17,11 +17,11 @@ from pedstate.model import MotionStateNet
 from pedstate.training.module import MotionStateModule
 from tests.helpers.cli import TINY, run_cli
 
-# Small enough for the suite (~1 min of training on one thread), large enough to learn reliably:
-# 48 videos (34 for training, 3,766 test frames), 20 epochs of batches of 8. On generator version 7
-# (head-on walkers, bodies cut off at the image edge) seeds 0 and 1 gave balanced accuracy 0.781
-# and 0.696, AUROC 0.802 and 0.735; 8 epochs (the earlier setting) gave AUROC 0.64.
-LEARN = ["data.num_videos=48", "loader.batch_size=8", "trainer.max_epochs=20", "seed=0",
+# Small enough for the suite (seconds of training on one thread), large enough to learn reliably:
+# 64 videos (5,758 test frames, 472 of them standing), 20 epochs of batches of 8. On generator
+# version 9 seeds 0 and 1 gave balanced accuracy 0.756 and 0.733, AUROC 0.785 and 0.782; 48 videos
+# left 242 standing test frames, too few to score (0.62, AUROC 0.55, where version 7 gave 0.78).
+LEARN = ["data.num_videos=64", "loader.batch_size=8", "trainer.max_epochs=20", "seed=0",
          "trainer.enable_progress_bar=false", "plots=false"]
 
 

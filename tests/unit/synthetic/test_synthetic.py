@@ -12,7 +12,7 @@ from pathlib import Path
 import numpy as np
 import pytest
 
-from pedstate.synthetic import dataset_stats, gait, generate, skeleton
+from pedstate.synthetic import behaviour, dataset_stats, gait, generate, skeleton
 from pedstate.synthetic.dataset import dataset_key, resolve_params
 from pedstate.tracks.keypoints import J
 from tests.helpers.cli import ROOT
@@ -264,6 +264,29 @@ def test_body_proportions_vary_as_documented():
         assert b.torso + b.neck == pytest.approx(ref.torso + ref.neck)
         assert b.thigh + b.shank == pytest.approx(ref.thigh + ref.shank)
         assert 0.46 <= b.thigh / (b.thigh + b.shank) <= 0.54
+
+
+def feet_apart(m: dict) -> np.ndarray:
+    """Per frame, the ankles' distance across the body (perpendicular to its facing), metres."""
+    fwd = m["body_fwd"][:, :2] / np.linalg.norm(m["body_fwd"][:, :2], axis=1, keepdims=True)
+    across = np.stack([-fwd[:, 1], fwd[:, 0]], 1)
+    d = m["coco"][:, J["l_ankle"], :2] - m["coco"][:, J["r_ankle"], :2]
+    return np.abs((d * across).sum(1))
+
+
+def test_walkers_set_their_feet_one_step_width_apart():
+    """Walking, the feet land near the midline (step width ~0.08-0.12 m, behaviour.step_width_adduction);
+    standing, they stay about hip-width apart: what shows of the difference head-on and from behind."""
+    walk, stand = [], []
+    for i in range(24):
+        rng = np.random.default_rng(i)
+        body = skeleton.Body.sample(rng, float(rng.uniform(1.55, 1.9)))
+        for kind, out in (("walk", walk), ("stand", stand)):
+            m = behaviour.simulate_person(np.random.default_rng(100 + i), 90, 30.0, body, 1.3, 0.0, (0.0, 0.0), kind)
+            out.append(np.median(feet_apart(m)))
+    walk, stand = np.array(walk), np.array(stand)
+    assert 0.05 < np.median(walk) < 0.11 and walk.min() > 0.02 and walk.max() < 0.16
+    assert np.median(stand) > 0.18 and (walk < stand - 0.05).all()
 
 
 def test_plot_samples(tmp_path):
