@@ -105,7 +105,7 @@ def command(config_name: str):
 
         @command("export")
         def main(cfg):
-            export(cfg.ckpt_path or checkpoint_path(), cfg.output, cfg.opset, cfg.tolerance)
+            export(cfg.ckpt_path or pretrained_checkpoint(), cfg.output, cfg.opset, cfg.tolerance)
     """
     import hydra
 
