@@ -60,9 +60,14 @@ def user_errors() -> tuple[type[BaseException], ...]:
     from hydra.errors import InstantiationException
     from omegaconf.errors import OmegaConfBaseException
 
-    lightning = sys.modules.get("lightning.pytorch.utilities.exceptions")
+    lightning = lightning_exceptions()
     extra = (lightning.MisconfigurationException,) if lightning else ()
     return InputError, ValueError, DivergedError, InstantiationException, OmegaConfBaseException, *extra
+
+
+def lightning_exceptions():
+    """Lightning's exceptions module where Lightning is loaded, else None (none of them can occur)."""
+    return sys.modules.get("lightning.pytorch.utilities.exceptions")
 
 
 def message(err: BaseException, config_name: str) -> str:
@@ -92,7 +97,8 @@ def user_facing(config_name: str, multirun: bool = False):
         sys.exit(EXIT_USER_ERROR)
     except BaseException as err:
         # Lightning turns SIGTERM into a SystemExit that would exit 0: say "terminated" instead.
-        if type(err).__name__ == "SIGTERMException":
+        lightning = lightning_exceptions()
+        if lightning and isinstance(err, lightning.SIGTERMException):
             sys.exit(128 + 15)
         raise
 

@@ -43,18 +43,17 @@ def build(cfg: DictConfig) -> tuple[PoseDataModule, MotionStateModule]:
     check_poses_for(source, features)
     dm = instantiate(cfg.loader)(source, features, seed=cfg.seed)
     dm.setup()
-    check_optimizer(instantiate(cfg.optimizer))
     module = instantiate(cfg.module, net={"group_dims": dm.group_dims}, features=asdict(features),
                          class_weights=dm.class_weights(), majority_class=dm.majority_class)
+    check_optimizer(module.optimizer, module.net)
     return dm, module
 
 
-def check_optimizer(factory) -> None:
-    """Build the optimizer once before training, on a parameter of its own, so that a bad setting
-    (``optimizer.lr=fast``, a negative lr or weight decay) is one message naming the key, not
-    torch's traceback mid-fit."""
+def check_optimizer(factory, net) -> None:
+    """Build the optimizer once before training, so that a bad setting (``optimizer.lr=fast``, a
+    negative lr or weight decay) is one message naming the key, not torch's traceback mid-fit."""
     try:
-        factory([torch.nn.Parameter(torch.zeros(1))])
+        factory(net.parameters())
     except (TypeError, ValueError) as err:
         raise InputError("config", "optimizer", f"cannot be built from these settings ({err})",
                          "optimizer.lr and optimizer.weight_decay must be numbers, lr > 0, weight_decay >= 0") from None
