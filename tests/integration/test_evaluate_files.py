@@ -139,7 +139,7 @@ def test_cli_without_labels_exits_2(ckpt, labelled, tmp_path):
     assert proc.returncode == 2 and "input= needs labels=" in proc.stderr
 
 
-REALDEV_CLIPS = ("cmu_07_01_c02_front", "cmu_07_01_c00_side_r", "ri_genuine_007_c02_front", "ri_genuine_007_c00_side_r",
+REALDEV_CLIPS = ("cmu_08_01_c02_front", "cmu_08_01_c00_side_r", "ri_genuine_007_c02_front", "ri_genuine_007_c00_side_r",
                  "cmu_10_04_c02_front")
 
 
