@@ -4,6 +4,7 @@ defaults:
   - paths: default
   - data: default
   - loader: default
+  - augment: none
   - features: all
   - model: gru
   - optimizer: adam

@@ -13,3 +13,8 @@ num_workers: 0
 # Features on disk per track, memory-mapped (datasets larger than RAM; later runs skip parsing).
 feature_cache: false
 feature_cache_dir: ${paths.cache_dir}/features
+# Every training track's first frames begin a window (else windows start at a random offset
+# and a track's first second is trained on less often than the rest).
+windows_from_start: false
+# Copies of each training track with another apparent build, beside it (augment=body_shape).
+body_shape: null

@@ -15,6 +15,7 @@ from pedstate.data.sources import label_counts
 from pedstate.features import FeatureConfig, group_dims
 from pedstate.locations import cache_dir
 from pedstate.sequences import TrackDataset, TrackFeatures, WindowDataset, collate
+from pedstate.sequences.body_shape import BodyShape
 from pedstate.sequences.on_disk import load_or_build
 from pedstate.sequences.sampler import EpochSampler
 
@@ -31,12 +32,16 @@ class PoseDataModule(L.LightningDataModule):
         feature_cache: keep features on disk per track, memory-mapped, under
             ``feature_cache_dir`` (``pedstate.sequences.on_disk``): datasets larger than RAM
             train, and later runs skip loading the source. False: features in RAM.
+        body_shape: train on copies of each track with another apparent build as well
+            (``pedstate.sequences.body_shape.BodyShape``); None: the tracks as they are.
+        windows_from_start: every training track's first frames begin a window.
     """
 
     def __init__(self, source, features: FeatureConfig, batch_size: int = 32, eval_batch_size: int = 64,
                  max_len: int = 64, min_len: int = 30, flip: bool = True, balance: str = "subsample",
                  num_workers: int = 0, seed: int = 0, feature_cache: bool = False,
-                 feature_cache_dir: str | None = None):
+                 feature_cache_dir: str | None = None, body_shape: BodyShape | None = None,
+                 windows_from_start: bool = False):
         super().__init__()
         if balance not in BALANCE:
             raise ValueError(f"loader.balance must be one of {BALANCE}, got {balance!r}")
@@ -46,6 +51,10 @@ class PoseDataModule(L.LightningDataModule):
                 raise ValueError(f"loader.{key} must be a positive integer, got {value!r}")
         if min_len > max_len:
             raise ValueError(f"loader.min_len ({min_len}) must not exceed loader.max_len ({max_len})")
+        if body_shape is not None and feature_cache:
+            raise ValueError("loader.body_shape keeps its reshaped copies in RAM: set loader.feature_cache=false "
+                             "or loader.body_shape=null")
+        self.body_shape, self.windows_from_start = body_shape, bool(windows_from_start)
         self.source, self.features = source, features
         self.batch_size, self.eval_batch_size = batch_size, eval_batch_size
         self.max_len, self.min_len, self.flip, self.balance = max_len, min_len, flip, balance
@@ -66,7 +75,8 @@ class PoseDataModule(L.LightningDataModule):
             self.tracks = load_or_build(self.feature_cache_dir, self.source, self.features,
                                         flip={"train"} if self.flip else set())
         else:
-            self.tracks = {k: TrackFeatures.many(v, self.features, flip=self.flip and k == "train")
+            self.tracks = {k: TrackFeatures.many(v, self.features, flip=self.flip and k == "train",
+                                                 body_shape=self.body_shape if k == "train" else None, seed=self.seed)
                            for k, v in self.source.load().items()}
         if not self.tracks.get("train"):
             raise ValueError("the data source yielded no training tracks")
@@ -95,7 +105,8 @@ class PoseDataModule(L.LightningDataModule):
         trainer = self.trainer
         epoch = trainer.current_epoch if trainer is not None else 0
         ds = WindowDataset(self.tracks["train"], self.max_len, self.min_len, self.flip,
-                           self.balance == "subsample", seed=self.seed * 100_003 + epoch)
+                           self.balance == "subsample", seed=self.seed * 100_003 + epoch,
+                           from_start=self.windows_from_start)
         world, rank = (trainer.world_size, trainer.global_rank) if trainer is not None else (1, 0)
         sampler = EpochSampler(ds, seed=self.seed, num_replicas=world, rank=rank)
         sampler.set_epoch(epoch)

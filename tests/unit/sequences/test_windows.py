@@ -48,3 +48,27 @@ def test_collate_pads_and_masks():
     assert batch["mask"].sum().item() == 7
     assert (batch["labels"][1, 2:] == -1).all()
     assert (batch["features"]["g"][1, 2:] == 0).all()
+
+
+@pytest.mark.parametrize("lengths", [[30, 64, 65, 93, 94, 200, 1000], [500] * 4])
+@pytest.mark.parametrize("seed", [0, 1, 2])
+def test_windows_from_start_begin_every_track(lengths, seed):
+    windows = cut_windows(np.array(lengths), 64, 30, np.random.default_rng(seed), from_start=True)
+    assert {i for i, s, _ in windows if s == 0} == set(range(len(lengths)))
+    for i, s, n in windows:
+        assert 30 <= n <= 64 and s + n <= lengths[i]
+    # without it, a track's first frames are often in no window
+    starts = [s for seed in range(20) for _, s, _ in cut_windows(np.array([500]), 64, 30, np.random.default_rng(seed))]
+    assert starts.count(0) < 20
+
+
+def test_reshaped_copies_are_drawn_beside_the_track():
+    from pedstate.sequences.body_shape import BodyShape
+
+    cfg = FeatureConfig(groups=["distance"])
+    tf = TrackFeatures.many([make_track(T=64)], cfg, body_shape=BodyShape(copies=2), seed=0)[0]
+    assert len(tf.reshaped) == 2 and not np.allclose(tf.reshaped[0]["distance"], tf.features["distance"])
+    ds = WindowDataset([tf] * 60, flip=True, balance=False, seed=3)
+    drawn = [next((k for k, f in enumerate([tf.features, tf.flipped, *tf.reshaped])
+                   if np.array_equal(ds[i][0]["distance"], f["distance"])), None) for i in range(len(ds))]
+    assert None not in drawn and set(drawn) == {0, 1, 2, 3}
