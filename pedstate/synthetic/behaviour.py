@@ -112,7 +112,8 @@ def simulate_person(rng: np.random.Generator, T: int, fps: float, body: Body, sp
     v = speed * a
     phase = gait.gait_phase(v, leg, fps, rng.uniform(0, 1))
     pel = gait.pelvis_and_trunk(phase, v)
-    st = standing.standing_posture(rng, t, leg, style)
+    st = standing.standing_posture(rng, t, leg, style,
+                                   standing.stance_abduction(rng, body.hip_width, leg, body.height))
     A = a[:, None]
     fr = gait.hip_frontal(phase, v, style["out_toe"], style["frontal_gain"])
     ch = {

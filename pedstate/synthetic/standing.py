@@ -9,6 +9,11 @@ Why each term:
   the other every few to tens of seconds, with the unloaded knee flexed and the pelvis dropping
   on that side (Duarte & Zatsiorsky 1999, "Patterns of center of pressure migration during
   prolonged unconstrained standing", Motor Control 3:12).
+- Stance width. People stand with their feet anywhere from together to wide apart: the preferred
+  heel separation in quiet standing averages about 0.17 m, with a wide spread between people
+  (McIlroy & Maki 1997, "Preferred placement of the feet during quiet stance", Clin. Biomech.
+  12:66), so a stander's ankles may be closer together than a walker's or far wider; the caller
+  draws it (``stance_abduction``).
 - Small steps and turns in place: repositioning a foot, turning to face traffic.
 - Head turns: looking left/right at traffic, with ~0.5 s min-jerk head movements.
 None of this moves the body's progress: the feet do not travel, which is what makes it standing.
@@ -23,8 +28,16 @@ from pedstate.synthetic import signals
 D = np.deg2rad
 
 
-def standing_posture(rng: np.random.Generator, t: np.ndarray, leg: float, style: dict) -> dict:
-    """Leg, pelvis and trunk channels (radians; shift in metres) of a person standing all along."""
+def stance_abduction(rng: np.random.Generator, hip_width: float, leg: float, height: float) -> float:
+    """The static hip angle (abduction +, radians) that sets a stander's ankles one stance width
+    apart: 0.04-0.32 m for a person of 1.7 m (feet together to wide), in proportion to stature."""
+    width = rng.uniform(0.04, 0.32) * height / 1.7
+    return float(np.arctan2(width - hip_width, 2 * leg))
+
+
+def standing_posture(rng: np.random.Generator, t: np.ndarray, leg: float, style: dict, abduction: float) -> dict:
+    """Leg, pelvis and trunk channels (radians; shift in metres) of a person standing all along;
+    ``abduction``: the legs' static angle that sets the stance width (``stance_abduction``)."""
     T = len(t)
     dur = float(t[-1] - t[0]) + 1.0 / 30 if T else 0.0
     fidget = style.get("fidget", 1.0)
@@ -51,7 +64,7 @@ def standing_posture(rng: np.random.Generator, t: np.ndarray, leg: float, style:
         knee_b[:, s] = signals.bumps(t, ev_s[m], D(rng.uniform(25, 45, size=m.sum())), sdur[m])
     turn = rng.normal(0, D(25), size=len(ev_s)) * (rng.random(len(ev_s)) < 0.5)
     heading_delta = signals.steps(t, ev_s, turn, sdur)
-    width = D(rng.uniform(1.0, 5.0)) + signals.steps(
+    width = abduction + signals.steps(
         t, ev_s, rng.normal(0, D(1.5), size=len(ev_s)), sdur)
     # unloaded leg: knee flexes, heel rises (ankle plantarflexes), pelvis drops on that side
     unl = np.stack([np.clip(-w, 0, 1), np.clip(w, 0, 1)], axis=1)  # weight on the other leg

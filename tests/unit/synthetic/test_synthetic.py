@@ -274,11 +274,12 @@ def feet_apart(m: dict) -> np.ndarray:
     return np.abs((d * across).sum(1))
 
 
-def test_walkers_set_their_feet_one_step_width_apart():
+def test_walkers_set_their_feet_one_step_width_apart_and_standers_anywhere_from_together_to_wide():
     """Walking, the feet land near the midline (step width ~0.08-0.12 m, behaviour.step_width_adduction);
-    standing, they stay about hip-width apart: what shows of the difference head-on and from behind."""
+    standing, anywhere from together to wide (standing.stance_abduction): how far apart the feet
+    are head-on or from behind does not tell the two apart on its own."""
     walk, stand = [], []
-    for i in range(24):
+    for i in range(40):
         rng = np.random.default_rng(i)
         body = skeleton.Body.sample(rng, float(rng.uniform(1.55, 1.9)))
         for kind, out in (("walk", walk), ("stand", stand)):
@@ -286,7 +287,8 @@ def test_walkers_set_their_feet_one_step_width_apart():
             out.append(np.median(feet_apart(m)))
     walk, stand = np.array(walk), np.array(stand)
     assert 0.05 < np.median(walk) < 0.11 and walk.min() > 0.02 and walk.max() < 0.16
-    assert np.median(stand) > 0.18 and (walk < stand - 0.05).all()
+    assert stand.min() < np.median(walk) and stand.max() > 0.28  # closer together than a walker, or far wider
+    assert 0.13 < np.median(stand) < 0.22 and np.mean(stand < walk.max()) > 0.2
 
 
 def test_plot_samples(tmp_path):
