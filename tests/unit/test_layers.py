@@ -14,6 +14,7 @@ PACKAGE = Path(__file__).resolve().parents[2] / "pedstate"
 LAYERS = [
     "errors", "locations", "atomic", "progress", "cache",  # shared by every stage
     "tracks",       # source files -> tracks
+    "motion",       # real motion: BVH -> labelled COCO-17 3D joints, the shipped library
     "synthetic",    # the embedded default, written as real source files
     "features",     # tracks -> features
     "sequences",    # features -> sequences
