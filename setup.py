@@ -21,5 +21,5 @@ MAPPED = {**data_packages("pedstate.conf", "conf"), **data_packages("pedstate.sw
 setup(
     packages=find_packages(include=["pedstate", "pedstate.*"]) + list(MAPPED),
     package_dir=MAPPED,
-    package_data={**{p: ["*.yaml"] for p in MAPPED}, "pedstate": ["pretrained/*"]},  # the shipped model
+    package_data={**{p: ["*.yaml"] for p in MAPPED}, "pedstate": ["pretrained/*", "motion/library/*"]},  # the shipped model and motion library
 )

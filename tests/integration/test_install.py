@@ -131,7 +131,7 @@ def wheel(tmp_path_factory) -> Path:
     return d / "site"
 
 
-def test_the_wheel_ships_every_config_and_sweep_and_the_pretrained_model(wheel):
+def test_the_wheel_ships_every_config_and_sweep_the_pretrained_model_and_the_motion_library(wheel):
     for top in ("conf", "sweeps"):
         shipped = sorted(p.relative_to(wheel / "pedstate" / top) for p in (wheel / "pedstate" / top).rglob("*.yaml"))
         assert shipped == sorted(p.relative_to(ROOT / top) for p in (ROOT / top).rglob("*.yaml")) != []
@@ -139,6 +139,8 @@ def test_the_wheel_ships_every_config_and_sweep_and_the_pretrained_model(wheel):
     if pretrained.is_dir():  # the shipped default model, where the checkout has one
         files = sorted(p.name for p in pretrained.iterdir() if p.is_file() and p.suffix != ".pyc")
         assert files and all((wheel / "pedstate" / "pretrained" / f).is_file() for f in files)
+    library = sorted(p.name for p in (ROOT / "pedstate" / "motion" / "library").iterdir() if p.is_file())
+    assert library and all((wheel / "pedstate" / "motion" / "library" / f).is_file() for f in library)
 
 
 def test_installed_configs_are_found_from_any_cwd_beside_the_users_own(wheel, tmp_path):
