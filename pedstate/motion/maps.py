@@ -1,8 +1,9 @@
 """Joint maps: which joints of a BVH skeleton are the COCO-17 keypoints (and the toes).
 
 A map names, for one rig, the joint at each of the 12 body keypoints (shoulders, elbows, wrists,
-hips, knees, ankles) and each toe, the head joint, where the eyes sit in the head joint's frame,
-the file's length unit and which of its axes point up and forward in the rest pose. Face points
+hips, knees, ankles) and each toe, the head joint, where the head's centre at eye level sits in
+the head joint's frame, the file's length unit and which of its axes point up and forward in the
+rest pose, and how much of each file's start to drop (CMU's blend out of a T-pose). Face points
 (nose, eyes, ears) are not marked by mocap rigs: they are placed on the head as the generator
 places them (``FACE``), turned with the head joint. The output is in metres, z up, x forward and
 y left at the rest pose, floor at 0 (the lowest foot point of most frames).
@@ -27,7 +28,7 @@ COCO17 = ("nose", "left_eye", "right_eye", "left_ear", "right_ear", "left_should
           "right_knee", "left_ankle", "right_ankle")
 POINTS = COCO17 + ("left_toe", "right_toe")  # what the library stores per frame
 BODY = POINTS[5:]  # the points a map names joints for
-# Face points about the eye centre, head frame (x forward, y left, z up), metres for a 1.75 m
+# Face points about the head's centre at eye level, head frame (x forward, y left, z up), metres for a 1.75 m
 # adult: the same template as the generator's figure (pedstate.synthetic.skeleton).
 FACE = np.array([(0.105, 0.0, -0.035), (0.085, 0.032, 0.0), (0.085, -0.032, 0.0),
                  (-0.005, 0.075, -0.015), (-0.005, -0.075, -0.015)])
@@ -39,7 +40,7 @@ class JointMap:
     name: str
     joints: dict  # POINTS[5:] name -> joint name
     head: str  # the head joint
-    eye_centre: tuple  # eye centre in the head joint's frame, file units
+    head_centre: tuple  # the head's centre at eye level (behind the eyes) in the head joint's frame, file units
     scale: float = 1.0  # file units -> metres
     up: str = "y"  # file axis up in the rest pose ("-z" etc. allowed)
     forward: str = "z"  # file axis the figure faces in the rest pose
@@ -60,7 +61,7 @@ CMU = JointMap(
             "right_elbow": "rForeArm", "left_wrist": "lHand", "right_wrist": "rHand", "left_hip": "lThigh",
             "right_hip": "rThigh", "left_knee": "lShin", "right_knee": "rShin", "left_ankle": "lFoot",
             "right_ankle": "rFoot", "left_toe": "lFoot_end", "right_toe": "rFoot_end"},
-    head="head", eye_centre=(0.24, 8.05, 8.05), scale=0.01, up="y", forward="z", blend_in=0.1,
+    head="head", head_centre=(0.24, 8.05, 1.0), scale=0.01, up="y", forward="z", blend_in=0.1,
 )
 REACTIDLE = JointMap(
     name="reactidle",  # ReActIdle's Blender-exported skeletons (one per performer), metres
@@ -68,7 +69,7 @@ REACTIDLE = JointMap(
             "right_elbow": "forearm.R", "left_wrist": "forearm.L_end", "right_wrist": "forearm.R_end",
             "left_hip": "thigh.L", "right_hip": "thigh.R", "left_knee": "shin.L", "right_knee": "shin.R",
             "left_ankle": "foot.L", "right_ankle": "foot.R", "left_toe": "foot.L_end", "right_toe": "foot.R_end"},
-    head="face", eye_centre=(0.0, 0.0, 0.07), scale=1.0, up="y", forward="z",
+    head="face", head_centre=(0.0, 0.0, 0.0), scale=1.0, up="y", forward="z",
 )
 MAPS = {"cmu": CMU, "reactidle": REACTIDLE}
 
@@ -85,13 +86,13 @@ def load_map(spec: str) -> JointMap:
                          "pass --map cmu, --map reactidle or a JSON joint map") from None
     except ValueError as err:
         raise InputError(spec, "map", f"not JSON ({err})", "see pedstate/motion/maps.py for the keys") from None
-    missing = [k for k in ("joints", "head", "eye_centre") if k not in raw]
+    missing = [k for k in ("joints", "head", "head_centre") if k not in raw]
     if missing:
         raise InputError(spec, "map", f"missing keys {missing}", "see pedstate/motion/maps.py JointMap")
     lost = [p for p in BODY if p not in raw["joints"]]
     if lost:
         raise InputError(spec, "joints", f"no joint named for {lost}", f"map each of {list(BODY)}")
-    known = {"name", "joints", "head", "eye_centre", "scale", "up", "forward", "blend_in"}
+    known = {"name", "joints", "head", "head_centre", "scale", "up", "forward", "blend_in"}
     return JointMap(**{"name": path.stem, **{k: v for k, v in raw.items() if k in known}})
 
 
@@ -118,7 +119,7 @@ def to_points(b: Bvh, m: JointMap, path="<bvh>") -> np.ndarray:
         out[:, k] = world[:, b.index(m.joints[name])]
     h = b.index(m.head)
     R = np.einsum("ij,tjk,kl->til", M, rot[:, h], M.T)  # the head's orientation in the output frame
-    eye = world[:, h] + np.einsum("tij,j->ti", R, M @ np.asarray(m.eye_centre, float)) * m.scale
+    eye = world[:, h] + np.einsum("tij,j->ti", R, M @ np.asarray(m.head_centre, float)) * m.scale
     out[:, :5] = eye[:, None] + np.einsum("tij,kj->tki", R, FACE)
     feet = out[:, [15, 16, 17, 18], 2].min(1)
     out[..., 2] -= np.percentile(feet, 20)

@@ -52,7 +52,7 @@ def test_a_json_map_names_a_users_rig(tmp_path):
         import_bvh([f], tmp_path / "lib")
     mine = tmp_path / "mine.json"
     mine.write_text(json.dumps({"joints": {**maps.CMU.joints, "left_shoulder": "LeftArm"}, "head": "head",
-                                "eye_centre": [0, 8, 8], "scale": 0.01}))
+                                "head_centre": [0, 8, 8], "scale": 0.01}))
     lib = import_bvh([f], tmp_path / "lib", str(mine))
     assert lib.meta[0]["name"] == "mine_walk" and lib.meta[0]["map"] == "mine"
 
