@@ -3,6 +3,7 @@ defaults:
   - _self_
   - paths: default
   - data: default
+  - motion: procedural  # how generated pedestrians move: procedural | library | mixed
   - loader: default
   - features: all
   - model: gru

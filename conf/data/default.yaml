@@ -5,3 +5,7 @@ num_videos: 960
 seed: 0
 # which split files make each subset, e.g. {test: [train, val, test]} to score every video; null = train/val/test
 subsets: null
+# the share of generated pedestrians moving as recorded people, and from which library: set by the
+# motion group (motion=procedural|library|mixed); 0 and the shipped library where it is absent
+library_fraction: ${oc.select:motion.library_fraction,0.0}
+motion_library: ${oc.select:motion.library,null}

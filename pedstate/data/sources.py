@@ -210,8 +210,11 @@ class JaadSource:
 class SyntheticSource:
     """The embedded default: generated pedestrians written as a JAAD tree + AlphaPose JSON."""
 
-    def __init__(self, cache_dir: str, num_videos: int | None = None, seed: int = 0, **jaad_kwargs):
+    def __init__(self, cache_dir: str, num_videos: int | None = None, seed: int = 0, library_fraction: float = 0.0,
+                 motion_library: str | None = None, **jaad_kwargs):
         self.cache_dir, self.num_videos, self.seed = Path(cache_dir), num_videos, seed
+        # the share of pedestrians moving as recorded people (conf/motion/), from which library
+        self.library_fraction, self.motion_library = float(library_fraction or 0.0), motion_library
         self.jaad_kwargs = jaad_kwargs
 
     def load(self) -> dict[str, list[Track]]:
@@ -222,14 +225,17 @@ class SyntheticSource:
         from pedstate.synthetic import NUM_VIDEOS, generate
 
         n = NUM_VIDEOS if self.num_videos is None else self.num_videos
-        root = generate(self.cache_dir / "synthetic", num_videos=n, seed=self.seed)
+        motion = {"library_fraction": self.library_fraction, "motion_library": self.motion_library}
+        root = generate(self.cache_dir / "synthetic", num_videos=n, seed=self.seed,
+                        **(motion if self.library_fraction > 0 else {}))
         log.info("synthetic dataset: %s", root)
         return JaadSource(str(root), poses=str(root / "poses" / "alphapose"), cache_dir=str(self.cache_dir),
                           **self.jaad_kwargs)
 
     def cache_key(self) -> dict:
         """The generated files' identity, as for any JAAD tree (an edited file makes a new entry)."""
-        return {"synthetic": [self.num_videos, self.seed], **self.source().cache_key()}
+        motion = [self.library_fraction, self.motion_library] if self.library_fraction > 0 else []
+        return {"synthetic": [self.num_videos, self.seed, *motion], **self.source().cache_key()}
 
 
 def check_poses_for(source, features) -> None:

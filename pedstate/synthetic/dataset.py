@@ -26,7 +26,7 @@ from pathlib import Path
 
 import numpy as np
 
-from pedstate.synthetic import scene, writer
+from pedstate.synthetic import filmed, scene, writer
 
 log = logging.getLogger(__name__)
 GENERATOR_VERSION = "9"  # bump whenever the output changes: it is part of the cache key
@@ -47,12 +47,25 @@ DEFAULTS = {
 }
 
 
+# Real motion (pedstate.synthetic.filmed): the share of pedestrians filmed from the motion library
+# and the library directory (None: the shipped one). Part of the key only when the share is above
+# 0, with the library's digest, so the procedural default keeps its key.
+MOTION = {"library_fraction": 0.0, "motion_library": None}
+
+
 def resolve_params(num_videos: int, seed: int, params: dict) -> dict:
-    unknown = set(params) - set(DEFAULTS)
+    unknown = set(params) - set(DEFAULTS) - set(MOTION)
     if unknown:
-        raise TypeError(f"unknown synthetic parameters: {sorted(unknown)}; known: {sorted(DEFAULTS)}")
-    p = {**DEFAULTS, **params}
+        raise TypeError(f"unknown synthetic parameters: {sorted(unknown)}; known: {sorted(DEFAULTS) + sorted(MOTION)}")
+    p = {**DEFAULTS, **{k: v for k, v in params.items() if k in DEFAULTS}}
     p.update(num_videos=int(num_videos), seed=int(seed), version=GENERATOR_VERSION)
+    fraction = float(params.get("library_fraction") or 0.0)
+    if not 0.0 <= fraction <= 1.0:
+        raise ValueError(f"library_fraction must be in [0, 1], got {fraction}")
+    if fraction > 0:
+        lib = params.get("motion_library") or None
+        lib = str(Path(lib).resolve()) if lib else None
+        p.update(library_fraction=fraction, motion_library=lib, motion_digest=filmed.library(lib).digest)
     return p
 
 

@@ -7,6 +7,9 @@ any angle. Distances are log-uniform over ~3.5-22 m (more near ones leave the vi
 Body height: adults ~N(1.70, 0.09) m; about 12% children of 1.0-1.5 m. Steady walking speed
 ~N(1.35, 0.2) m/s clipped to 0.8-1.8 (Bohannon 1997, Age Ageing 26:15: comfortable gait speed
 1.3-1.46 m/s in adults).
+With ``library_fraction`` > 0, that share of the pedestrians move as recorded people do (the
+motion library, filmed on drawn bodies: ``pedstate.synthetic.filmed``); the rest, and every
+pedestrian by default, move by the procedural model (``behaviour``).
 """
 
 from __future__ import annotations
@@ -15,7 +18,7 @@ from dataclasses import dataclass, field
 
 import numpy as np
 
-from pedstate.synthetic import annotator, behaviour, camera, detector, occlusion, signals
+from pedstate.synthetic import annotator, behaviour, camera, detector, filmed, occlusion, signals
 from pedstate.synthetic.skeleton import Body
 
 FALSE_POSITIVE_TEMPLATE = np.array([
@@ -96,7 +99,16 @@ def simulate_pedestrian(rng, cam, n, fps, p, u_kind, label="pedestrian"):
     heading, way = _heading(rng)
     crossing = way == "cross"
     kind = behaviour.sample_kind(u_kind, p["transition_fraction"], p["standing_fraction"])
-    m = behaviour.simulate_person(rng, L, fps, body, speed, heading, (0.0, 0.0), kind)
+    m = None
+    if p.get("library_fraction", 0.0) > 0 and rng.random() < p["library_fraction"]:
+        # real motion from the library (pedstate.synthetic.filmed): a walker where the planned
+        # behaviour starts walking, else a stander; one state per track, the run's length at most
+        walking = kind.startswith("walk")
+        m = filmed.simulate_library_person(rng, L, fps, body, heading, walking, p.get("motion_library"))
+        if m is not None:
+            kind, L = ("walk" if walking else "stand"), len(m["coco"])
+    if m is None:
+        m = behaviour.simulate_person(rng, L, fps, body, speed, heading, (0.0, 0.0), kind)
     for _ in range(8):  # new placements of the same person until it stays in view long enough
         s = int(rng.integers(0, n - L + 1))
         mid = L // 2

@@ -1,0 +1,84 @@
+"""Library pedestrians: recorded motion on the generator's drawn bodies, in the generated data."""
+
+from __future__ import annotations
+
+import json
+
+import numpy as np
+import pytest
+
+from pedstate.data.sources import JaadSource
+from pedstate.synthetic import filmed, generate, scene
+from pedstate.synthetic.dataset import dataset_key, resolve_params
+from pedstate.synthetic.skeleton import Body
+
+
+def people(n: int, walking: bool, seed: int = 0):
+    """n library pedestrians; the bodies are drawn from their own stream, the same for either class."""
+    bodies, rng = np.random.default_rng(seed), np.random.default_rng(seed + 1)
+    for _ in range(n):
+        body = Body.sample(bodies, float(np.clip(bodies.normal(1.70, 0.09), 1.5, 1.95)))
+        yield body, filmed.simulate_library_person(rng, 150, 30.0, body, 0.4, walking)
+
+
+@pytest.mark.parametrize("walking", [True, False])
+def test_the_body_is_the_drawn_one_not_the_recordings(walking):
+    for body, m in people(12, walking):
+        c, e = m["coco"], m["extra"]
+        spacing = lambda a, b: np.linalg.norm(c[:, a] - c[:, b], axis=1)  # noqa: E731
+        np.testing.assert_allclose(spacing(11, 12), body.hip_width, rtol=1e-6)
+        np.testing.assert_allclose(spacing(5, 6), body.shoulder_width, rtol=1e-6)
+        for (a, b), length in {(11, 13): body.thigh, (14, 16): body.shank, (5, 7): body.upper_arm,
+                               (8, 10): body.forearm}.items():
+            np.testing.assert_allclose(spacing(a, b), length, rtol=1e-6)
+        np.testing.assert_allclose(e[:, 1:5, 2].min(1), 0.0, atol=1e-9)  # a heel or toe on the floor
+        assert (m["label"] == int(walking)).all() and m["speed"].mean() > (0.5 if walking else -1)
+        if walking:  # along the scene's heading
+            d = c[-1, 11:13].mean(0) - c[0, 11:13].mean(0)
+            assert np.arctan2(d[1], d[0]) == pytest.approx(0.4, abs=1e-6)
+        else:  # stance drawn: feet together to wide
+            lat = (c[:, 11] - c[:, 12]) / body.hip_width
+            ratio = ((c[:, 15] - c[:, 16]) * lat).sum(1).mean() / body.hip_width
+            assert 0.4 < ratio < 1.6
+
+
+def test_hip_spacing_varies_across_people_and_not_by_class():
+    """Every CMU walker is one retargeted figure: filmed, hips and shoulders spread as the drawn
+    bodies do, the same for walkers and standers of the same bodies, whatever the recording."""
+    rel = {}
+    for w in (True, False):
+        rows = [[np.linalg.norm(m["coco"][:, a] - m["coco"][:, b], axis=1).mean() / body.height
+                 for a, b in ((11, 12), (5, 6))] + [m["source"]] for body, m in people(30, w, seed=3)]
+        rel[w] = np.array([r[:2] for r in rows])
+        assert len({r[2] for r in rows}) > 5  # many recordings
+    assert rel[True][:, 0].std() > 0.008 and rel[True][:, 1].std() > 0.015
+    np.testing.assert_allclose(rel[True], rel[False], rtol=1e-6)
+
+
+def test_library_motion_is_in_the_generated_data_with_labels(tmp_path):
+    d = generate(tmp_path, num_videos=3, seed=0, progress=False, library_fraction=1.0)
+    p = json.loads((d / "params.json").read_text())
+    assert p["library_fraction"] == 1.0 and p["motion_digest"] == filmed.library(None).digest
+    tracks = JaadSource(str(d), subsets={"all": ["train", "val", "test"]}, poses=str(d / "poses" / "alphapose")).load()["all"]
+    labels = np.concatenate([t.labels for t in tracks])
+    assert len(tracks) >= 5 and set(np.unique(labels)) <= {-1, 0, 1} and (labels == 1).any()  # -1: not scored
+    assert all(len(np.unique(t.labels[t.labels >= 0])) <= 1 for t in tracks)  # one state per library track
+    assert max(len(t.labels) for t in tracks) <= 160  # as long as the library's runs at most (walks: 2.5-5 s)
+
+
+def test_the_procedural_default_keeps_its_key_and_the_share_is_in_it():
+    plain = dataset_key(resolve_params(4, 0, {}))
+    assert dataset_key(resolve_params(4, 0, {"library_fraction": 0.0})) == plain
+    mixed = dataset_key(resolve_params(4, 0, {"library_fraction": 0.5}))
+    assert mixed != plain != dataset_key(resolve_params(4, 0, {"library_fraction": 1.0})) != mixed
+    with pytest.raises(ValueError, match="library_fraction"):
+        resolve_params(4, 0, {"library_fraction": 1.5})
+
+
+def test_mixed_films_both_kinds_of_pedestrian(monkeypatch):
+    calls = []
+    real = filmed.simulate_library_person
+    monkeypatch.setattr(filmed, "simulate_library_person", lambda *a, **k: calls.append(1) or real(*a, **k))
+    p = resolve_params(1, 0, {"library_fraction": 0.5, "pedestrians_per_video": 8})
+    tracks = [tr for i in range(4) for tr in scene.simulate_video(np.random.default_rng(i), "v", p, i).tracks]
+    assert 0.2 < len(calls) / len(tracks) < 0.8
