@@ -8,9 +8,11 @@ import numpy as np
 import pytest
 
 from pedstate.data.sources import JaadSource
+from pedstate.motion.library import import_bvh
 from pedstate.synthetic import filmed, generate, scene
 from pedstate.synthetic.dataset import dataset_key, resolve_params
 from pedstate.synthetic.skeleton import Body
+from tests.helpers.motion import figure_bvh
 
 
 def people(n: int, walking: bool, seed: int = 0):
@@ -82,3 +84,14 @@ def test_mixed_films_both_kinds_of_pedestrian(monkeypatch):
     p = resolve_params(1, 0, {"library_fraction": 0.5, "pedestrians_per_video": 8})
     tracks = [tr for i in range(4) for tr in scene.simulate_video(np.random.default_rng(i), "v", p, i).tracks]
     assert 0.2 < len(calls) / len(tracks) < 0.8
+
+
+def test_a_users_library_is_filmed_and_keys_the_dataset(tmp_path):
+    (tmp_path / "walk.bvh").write_text(figure_bvh(4.0, 130.0, 25.0))
+    (tmp_path / "still.bvh").write_text(figure_bvh(4.0, 0.0, 0.0))
+    lib = import_bvh([tmp_path / "walk.bvh", tmp_path / "still.bvh"], tmp_path / "mine")
+    d = generate(tmp_path / "gen", num_videos=2, seed=0, progress=False, library_fraction=1.0,
+                 motion_library=str(tmp_path / "mine"))
+    p = json.loads((d / "params.json").read_text())
+    assert p["motion_digest"] == lib.digest != filmed.library(None).digest
+    assert p["motion_library"] == str((tmp_path / "mine").resolve())
