@@ -1,7 +1,8 @@
 #!/usr/bin/env bash
 # The released form: build the wheel, install it into a fresh virtual environment (no source tree
 # on the path), and from an empty directory train briefly, export, predict on a generated clip
-# (with that export and with the shipped model), and report on a two-job sweep. Run from the repository root (.ci/run calls it).
+# (with that export and with the shipped model), report on a two-job sweep, and train with the
+# packaged motion library (motion=mixed). Run from the repository root (.ci/run calls it).
 set -euo pipefail
 repo="$(cd "$(dirname "$0")/.." && pwd)"
 work="$(mktemp -d)"
@@ -46,6 +47,10 @@ step "a two-job sweep and its report"
 "$py" -m pedstate.train -m "${tiny[@]}" seed=0,1 hydra.sweep.dir=sweep
 "$py" -m pedstate.report sweep
 ls sweep/report.md sweep/report.csv >/dev/null
+
+step "train on the packaged motion library"
+"$py" -m pedstate.train "${tiny[@]}" motion=mixed test=false hydra.run.dir=run_mixed
+test -f run_mixed/metrics.json
 
 test ! -e .cache && ls -d "$XDG_CACHE_HOME"/pedstate/numba/*/ >/dev/null  # caches (kernels too) in the user cache only
 step "passed"

@@ -2,6 +2,7 @@
 
 from __future__ import annotations
 
+import json
 import os
 import shutil
 import subprocess
@@ -161,3 +162,22 @@ def test_installed_configs_are_found_from_any_cwd_beside_the_users_own(wheel, tm
     where = subprocess.run([sys.executable, "-c", "import pedstate.cli as c; print(c.CONFIG_PATH)"], cwd=cwd,
                            env=env, capture_output=True, text=True, timeout=60)
     assert where.stdout.strip() == str(wheel / "pedstate" / "conf")
+
+
+def test_the_installed_package_trains_on_its_own_motion_library(wheel, tmp_path):
+    """motion=library from the unpacked wheel alone, from an empty directory: the library is the wheel's."""
+    others = [p for p in os.environ.get("PYTHONPATH", "").split(os.pathsep) if p and Path(p).resolve() != ROOT]
+    env = {**cli_env(tmp_path / "cache"), "PYTHONPATH": os.pathsep.join([str(wheel), *others])}
+    cwd = tmp_path / "empty"
+    cwd.mkdir()
+    proc = subprocess.run([sys.executable, "-m", "pedstate.train", *TINY, "data.num_videos=6", "motion=library",
+                           "test=false", "hydra.run.dir=run"], cwd=cwd, env=env, capture_output=True, text=True,
+                          timeout=300)
+    assert proc.returncode == 0, proc.stderr[-3000:]
+    assert (cwd / "run" / "metrics.json").is_file()
+    where = subprocess.run([sys.executable, "-c", "from pedstate.motion import Library; l = Library(); "
+                            "print(l.directory, l.digest)"], cwd=cwd, env=env, capture_output=True, text=True, timeout=60)
+    directory, digest = where.stdout.split()
+    assert Path(directory) == wheel / "pedstate" / "motion" / "library"
+    (params,) = (tmp_path / "cache" / "synthetic").glob("*/params.json")
+    assert json.loads(params.read_text())["motion_digest"] == digest
