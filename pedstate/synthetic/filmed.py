@@ -11,8 +11,9 @@ What a library pedestrian keeps from its recording is the motion alone:
   the mean ankle spacing is drawn for standers (0.45-1.5 x the hip spacing: feet together to
   wide, as people stand) and, for walkers, is the recording's own step width scaled with the leg,
   not the sum of a drawn hip width and the source's leg directions.
-- **Mirrored** left for right half of the time; turned to the scene's heading (walkers walk along
-  it; standers face it +- 35 deg, as the procedural standers).
+- **Mirrored** left for right half of the time, played at 0.92-1.08 of the recorded tempo
+  (``TEMPO``), turned to the scene's heading (walkers walk along it; standers face it +- 35 deg,
+  as the procedural standers).
 Segments come from runs of one label (``Library.runs``): unlabelled frames (between the standing
 and walking speeds, steps about, bending, glitches) are never filmed, so every frame has a label.
 Within a class each source (rig) is drawn equally often, its runs in proportion to their length.
@@ -30,6 +31,18 @@ from pedstate.synthetic.skeleton import Body, contact_height
 
 MIRROR = np.array([0, 2, 1, 4, 3, 6, 5, 8, 7, 10, 9, 12, 11, 14, 13, 16, 15, 18, 17])
 MIN_FRAMES = 15  # the shortest track the scene keeps
+TEMPO = 0.08  # recordings play at 0.92-1.08 of their speed: cadence and speed vary as between walks
+
+
+def retime(points: np.ndarray, t: np.ndarray) -> np.ndarray:
+    """points (T,K,3) at the fractional frame positions t (linear between frames).
+
+    >>> retime(np.arange(4.0).reshape(4, 1, 1), np.array([0.5, 2.25]))[:, 0, 0].tolist()
+    [0.5, 2.25]
+    """
+    i = np.clip(np.floor(t).astype(int), 0, len(points) - 2)
+    w = (t - i)[:, None, None]
+    return points[i] * (1 - w) + points[i + 1] * w
 
 
 @lru_cache(maxsize=4)
@@ -141,9 +154,11 @@ def simulate_library_person(rng: np.random.Generator, L: int, fps: float, body: 
     if pick is None:
         return None
     r, a, b = pick
-    T = min(L, b - a)
-    start = a + int(rng.integers(0, b - a - T + 1))
-    src = lib.recording(r).points[start:start + T].astype(np.float64)
+    rate = rng.uniform(1 - TEMPO, 1 + TEMPO)  # played a little faster or slower
+    T = min(L, int((b - a - 1) / rate) + 1)
+    span = (T - 1) * rate
+    t = rng.uniform(a, b - 1 - span) + rate * np.arange(T) if b - 1 - span > a else a + rate * np.arange(T)
+    src = retime(lib.recording(r).points.astype(np.float64), np.minimum(t, b - 1))
     if rng.random() < 0.5:  # mirrored: left for right
         src = src[:, MIRROR] * np.array([1.0, -1.0, 1.0])
     pts, eye = redraw(src, body)
