@@ -97,15 +97,19 @@ def set_stance(pts: np.ndarray, target: float) -> np.ndarray:
     return out
 
 
+def leg_scale(src: np.ndarray, body: Body) -> float:
+    """The drawn leg (hip to ankle) over the recorded one (median over frames and both legs)."""
+    leg = np.linalg.norm(src[:, 13:15] - src[:, 11:13], axis=-1) + np.linalg.norm(src[:, 15:17] - src[:, 13:15], axis=-1)
+    return (body.thigh + body.shank) / float(np.median(leg))
+
+
 def redraw(src: np.ndarray, body: Body) -> tuple[np.ndarray, np.ndarray]:
-    """Recorded points (T,19,3) -> the drawn body's COCO-17 (T,17,3) and eye centre (T,3); see the module."""
+    """Recorded points (T,19,3) -> the drawn body's COCO-17 (T,17,3) and the head's centre at eye
+    level (T,3); see the module."""
     H = body.height
     out = np.zeros_like(src)
     bone = lambda a, b: _unit(src[:, b] - src[:, a])  # noqa: E731
-    leg_src = np.median(np.linalg.norm(src[:, 13:15] - src[:, 11:13], axis=-1)
-                        + np.linalg.norm(src[:, 15:17] - src[:, 13:15], axis=-1))
-    s = (body.thigh + body.shank) / leg_src
-    pelvis = src[:, 11:13].mean(1) * s
+    pelvis = src[:, 11:13].mean(1) * leg_scale(src, body)
     out[:, 11] = pelvis + 0.5 * body.hip_width * bone(12, 11)
     out[:, 12] = pelvis - 0.5 * body.hip_width * bone(12, 11)
     sh_src = src[:, 5:7].mean(1)
@@ -162,10 +166,8 @@ def simulate_library_person(rng: np.random.Generator, L: int, fps: float, body: 
     if rng.random() < 0.5:  # mirrored: left for right
         src = src[:, MIRROR] * np.array([1.0, -1.0, 1.0])
     pts, eye = redraw(src, body)
-    lat_src = ((src[:, 15] - src[:, 16]) * _unit(src[:, 11] - src[:, 12])).sum(1).mean()
-    leg_ratio = (body.thigh + body.shank) / np.median(np.linalg.norm(src[:, 13] - src[:, 11], axis=-1)
-                                                      + np.linalg.norm(src[:, 15] - src[:, 13], axis=-1))
-    target = lat_src * leg_ratio if walking else rng.uniform(0.45, 1.5) * body.hip_width
+    step_width = ((src[:, 15] - src[:, 16]) * _unit(src[:, 11] - src[:, 12])).sum(1).mean()
+    target = step_width * leg_scale(src, body) if walking else rng.uniform(0.45, 1.5) * body.hip_width
     pts = set_stance(pts, target)
     foot = feet(src, pts, body)
     # turn to the scene's heading: walkers' mean travel, standers' mean facing (+- 35 deg)
