@@ -42,3 +42,15 @@ min_length: 1
 max_age: 30
 image_width: 1920
 strict: false    # false: malformed detections and label rows are skipped and counted; true: an error
+# --- robustness report (pedstate.tracks.perturb; labelled pose files only) ----------------------
+# Re-scores the labelled files under changes a body or a pose estimator makes that must not
+# change walking vs standing: metrics.json "robustness", robustness.md (group x perturbation,
+# "score (drop)"), plots/robustness.png and TensorBoard robustness/<name>/<group>/... .
+# null: off. default: hip_narrow (x0.7), hip_wide (x1.3), shoulder_narrow (x0.75), shoulder_wide
+# (x1.3), both_narrow, limbs_long/limbs_short (+-15 %), torso_long/torso_short (+-15 %),
+# hips_outline, no_face, leg_missing (1 s), jitter_x2, mirrored. Extra sets: fps (fps_15, fps_25,
+# fps_60), size (height_40, height_500); all = every one. Or a list: perturb=[hip_narrow,fps_15].
+perturb: null
+perturb_seed: 0  # the random draws (leg_missing's leg and window, jitter_x2's noise), per clip
+source_fps: 30   # the input's frame rate: fps_* resample from it, leg_missing's 1 s is this many frames
+

@@ -36,6 +36,7 @@ from pedstate.tracks.track import LABELS
 log = logging.getLogger(__name__)
 LABEL_COLUMNS = ("clip", "track", "frame", "action")
 NO_GROUP = "(no match)"
+OVERALL = "overall"  # the robustness report's row of all labelled frames
 Key = tuple[str, str, int]  # clip, track, frame
 
 
@@ -89,20 +90,31 @@ def read_labels(path: Path, strict: bool = True, skips: dict | None = None) -> d
     return out
 
 
-def predicted_clips(cfg: DictConfig, clips):
-    """(clip, tracks, p_walking per track, state per track) for each clip, as ``predict`` makes them."""
+def predicted_clips(cfg: DictConfig, clips, perturbation=None):
+    """(clip, tracks, p_walking per track, state per track) for each clip, as ``predict`` makes them;
+    with a ``perturbation`` (``pedstate.tracks.perturb``), of the reader's detections so changed."""
     from pedstate.online import OnlineEstimator
     from pedstate.prediction.stream import clip_tracks, stream_clip
     from pedstate.tracks.formats import READERS
+    from pedstate.tracks.linking import link_members
+    from pedstate.tracks.perturb import Scene, clip_rng, perturb_detections
 
     hysteresis = Hysteresis(**cfg.hysteresis) if cfg.get("hysteresis") else Hysteresis(cfg.threshold, cfg.threshold)
     est = OnlineEstimator.from_checkpoint(cfg.ckpt_path, cfg.backend, cfg.max_age, cfg.image_width, hysteresis)
+    scene = Scene(float(cfg.image_width), float(cfg.get("source_fps", 30)))
     for clip, fmt, path in clips:  # predict's loop, so both give the same numbers
         skips = None if cfg.strict else {}
-        tracks, how = clip_tracks(READERS[fmt](path, skips), clip, cfg, path, skips)
+        detections = READERS[fmt](path, skips)
+        if perturbation is not None:  # people without track ids are grouped as the linker would
+            rng = clip_rng(int(cfg.get("perturb_seed", 0)), perturbation.name, clip)
+            detections = perturb_detections(detections, perturbation, rng, scene,
+                                            lambda d: link_members(d, cfg.min_similarity, cfg.max_gap))
+        tracks, how = clip_tracks(detections, clip, cfg, path, skips)
         tracks = [t for t in tracks if len(t)]
         probs, states = stream_clip(est, tracks) if tracks else ([], [])
-        log.info("%s (%s): %d tracks (%s)%s", clip, fmt, len(tracks), how, f"; skipped {skips}" if skips else "")
+        log.log(logging.DEBUG if perturbation else logging.INFO, "%s (%s): %d tracks (%s)%s%s", clip, fmt,
+                len(tracks), how, f"; skipped {skips}" if skips else "",
+                f"; perturbed: {perturbation.name}" if perturbation else "")
         yield clip, tracks, probs, states
 
 
@@ -154,6 +166,55 @@ def group_table(groups: dict[str, dict]) -> str:
     return "\n".join(lines)
 
 
+def group_scores(labels: dict[Key, int], predicted: dict[Key, float], pattern: re.Pattern | None,
+                 threshold: float) -> dict[str, dict]:
+    """{"overall" and each group: ``scored_against``'s metrics} of the labelled frames."""
+    keys = sorted(labels)
+    y = np.array([labels[k] for k in keys], np.int64)
+    have = np.array([k in predicted for k in keys], bool)
+    p = np.array([predicted.get(k, 0.5) for k in keys], np.float64)
+    by_group = defaultdict(list)
+    for i, (clip, _, _) in enumerate(keys):
+        by_group[group_of(pattern, clip) if pattern is not None else OVERALL].append(i)
+    rows = {OVERALL: scored_against(p, y, have, threshold)}
+    if pattern is not None:
+        rows |= {name: scored_against(p[idx], y[idx], have[idx], threshold) for name, idx in sorted(by_group.items())}
+    return rows
+
+
+def perturbed_scores(cfg: DictConfig, clips, labels: dict[Key, int], pattern: re.Pattern | None,
+                     predicted: dict[Key, float]) -> dict:
+    """metrics.json's "robustness": the labelled frames scored by group under each perturbation of
+    ``cfg.perturb``, beside the unperturbed ``predicted``, with the drop in balanced accuracy."""
+    from pedstate.evaluation.robustness import progress_line, with_drops
+    from pedstate.tracks.perturb import PERTURBATIONS, relabelled
+
+    base = with_drops(group_scores(labels, predicted, pattern, cfg.threshold), None)
+    out = {"seed": int(cfg.get("perturb_seed", 0)), "source_fps": float(cfg.get("source_fps", 30)),
+           "unperturbed": base, "perturbations": {}}
+    for name in perturbation_names(cfg):
+        change = PERTURBATIONS[name]
+        p = {}
+        for clip, tracks, probs, _ in predicted_clips(cfg, clips, change):
+            for t, q in zip(tracks, probs):
+                p.update(zip([(clip, t.track_id, int(f)) for f in t.frames], q.astype(np.float64)))
+        scores = group_scores(relabelled(labels, change, out["source_fps"]), p, pattern, cfg.threshold)
+        out["perturbations"][name] = with_drops(scores, base)
+        log.info(progress_line(name, out["perturbations"][name]))
+    return out
+
+
+def perturbation_names(cfg: DictConfig) -> list[str]:
+    """The names ``perturb=`` asks for; an unknown one is an InputError."""
+    from pedstate.tracks.perturb import names
+
+    spec = cfg.get("perturb")
+    try:
+        return names(spec if spec is None or isinstance(spec, str) else list(spec))
+    except ValueError as err:
+        raise InputError("config", "perturb", str(err), "pass perturb=default, perturb=all or perturb=[name,...]") from None
+
+
 def write_predictions(path: Path, rows) -> None:
     """predict's CSV, written to a temporary name and renamed when complete."""
     tmp = path.with_name(f".{path.name}.tmp")
@@ -179,6 +240,7 @@ def evaluate_files(cfg: DictConfig) -> float:
             pattern = re.compile(cfg.group_by)
         except re.error as err:
             raise InputError(cfg.group_by, "group_by", f"not a regular expression ({err})") from None
+    perturbation_names(cfg)  # an unknown name fails before any prediction
     clips = find_clips(Path(cfg.input), cfg.format)
     label_skips: dict = {}
     labels = read_labels(Path(cfg.labels), cfg.strict, label_skips)
@@ -228,6 +290,8 @@ def evaluate_files(cfg: DictConfig) -> float:
             name: {"metrics": scored_against(p[idx], y[idx], have[idx], cfg.threshold),
                    "coverage": coverage(y[idx], have[idx]), "clips": len({keys[i][0] for i in idx})}
             for name, idx in sorted(by_group.items())}}
+    if cfg.get("perturb"):
+        result["robustness"] = perturbed_scores(cfg, clips, labels, pattern, predicted)
     _report(cfg, out, preds, result)
     m = result["metrics"]
     return float(m.get("balanced_accuracy", float("nan")))
@@ -244,6 +308,15 @@ def _report(cfg: DictConfig, out: Path, preds: list[TrackPrediction], result: di
     groups = result.get("groups", {}).get("rows")
     if groups:
         log.info("by clip group (group_by=%s):\n%s", cfg.group_by, group_table(groups))
+    robustness = result.get("robustness")
+    if robustness:
+        from pedstate.atomic import replacing
+        from pedstate.evaluation.robustness import robustness_markdown, robustness_table
+
+        log.info("robustness (balanced accuracy, in brackets the drop from unperturbed; positive is worse):\n%s",
+                 robustness_table(robustness))
+        with replacing(out / "robustness.md") as (tmp,):
+            tmp.write_text(robustness_markdown(robustness))
     if cfg.plots:
         from lightning.pytorch.loggers import TensorBoardLogger
 
@@ -258,6 +331,16 @@ def _report(cfg: DictConfig, out: Path, preds: list[TrackPrediction], result: di
         scalars = {f"test/{k}": v for k, v in m.items() if isinstance(v, float)}
         scalars |= {f"test_group/{n}/{k}": g["metrics"][k] for n, g in (groups or {}).items()
                     for k in ("balanced_accuracy", "walking_recall", "standing_recall", "auroc") if k in g["metrics"]}
+        if robustness:
+            from pedstate.evaluation.robustness import robustness_scalars
+
+            scalars |= robustness_scalars(robustness)
+            if result["plots"]:  # matplotlib is there
+                from pedstate.evaluation import plots
+
+                fig = plots.robustness_figure(robustness)
+                result["plots"].append(str(plots.save(fig, out / "plots" / "robustness.png")))
+                tb.experiment.add_figure("robustness/drops", fig, close=False)
         tb.log_metrics(scalars, step=0)
         tb.finalize("success")
     metrics = {"checkpoint": str(Path(cfg.ckpt_path).resolve()), "input": str(Path(cfg.input).resolve()),

@@ -193,6 +193,37 @@ def groups_figure(rows: dict[str, dict], pattern: str, threshold: float = 0.5):
     return fig
 
 
+def robustness_figure(report: dict, title: str = "Robustness: drop in balanced accuracy under each perturbation"):
+    """Heatmap of ``labelled``'s "robustness": the drop (unperturbed - perturbed balanced accuracy)
+    per group (rows) and perturbation (columns), on a diverging scale centred at 0 (red: worse),
+    each cell annotated with the drop and the score; blank where undefined."""
+    perturbed = report["perturbations"]
+    groups = list(report["unperturbed"])
+    drop = np.array([[np.nan if perturbed[p].get(g, {}).get("drop") is None else perturbed[p][g]["drop"]
+                      for p in perturbed] for g in groups], np.float64).reshape(len(groups), len(perturbed))
+    score = np.array([[np.nan if perturbed[p].get(g, {}).get("balanced_accuracy") is None
+                       else perturbed[p][g]["balanced_accuracy"] for p in perturbed] for g in groups],
+                     np.float64).reshape(len(groups), len(perturbed))
+    fig = _figure(max(6.0, 0.85 * len(perturbed) + 2.6), max(3.0, 0.42 * len(groups) + 2.2))
+    ax = fig.add_subplot()
+    finite = drop[np.isfinite(drop)]
+    lim = max(0.05, float(np.abs(finite).max()) if len(finite) else 0.0)
+    im = ax.imshow(drop, cmap="RdBu_r", vmin=-lim, vmax=lim, aspect="auto")
+    for i in range(len(groups)):
+        for j in range(len(perturbed)):
+            if np.isfinite(drop[i, j]):
+                ax.text(j, i, f"{drop[i, j]:+.3f}\n{score[i, j]:.3f}", ha="center", va="center", fontsize=6.5,
+                        color="white" if abs(drop[i, j]) > 0.6 * lim else "black")
+    base = [report["unperturbed"][g].get("balanced_accuracy") for g in groups]
+    ax.set_yticks(range(len(groups)), [f"{g} ({'–' if b is None else f'{b:.3f}'})" for g, b in zip(groups, base)],
+                  fontsize=7)
+    ax.set_xticks(range(len(perturbed)), list(perturbed), rotation=45, ha="right", fontsize=7)
+    ax.set_title(f"{title}\ncells: drop (unperturbed - perturbed, red: worse)\nover the perturbed score; "
+                 "rows: group (unperturbed score)", fontsize=8)
+    fig.colorbar(im, ax=ax, label="drop in balanced accuracy", shrink=0.8)
+    return fig
+
+
 def bars_figure(rows: list[dict], metric: str, title: str, baseline: float | None = None,
                 baseline_name: str = "baseline"):
     """rows: {"name", "mean", "std", "paper" (or None), "n"} per configuration."""

@@ -117,6 +117,14 @@ def link_detections(detections: list[Detection], min_similarity: float = 0.3, ma
         >>> [(t.track_id, bool(t.boxes[0, 0] < 50), len(t)) for t in link_detections(a + b)]
         [('0', True, 9), ('1', False, 10)]
     """
+    kept = [m for m in link_members(detections, min_similarity, max_gap, iou_weight) if len(m) >= min_length]
+    return _tracks(kept, video, image_width)
+
+
+def link_members(detections: list[Detection], min_similarity: float = 0.3, max_gap: int = 12,
+                 iou_weight: float = 0.5) -> list[list[Detection]]:
+    """``link_detections``' assignment itself: each track's detections (the input's own objects),
+    in frame order, in the order the tracks started."""
     by_frame: dict[int, list[Detection]] = defaultdict(list)
     for d in detections:
         by_frame[d.frame].append(d)
@@ -136,8 +144,7 @@ def link_detections(detections: list[Detection], min_similarity: float = 0.3, ma
         for j in np.flatnonzero(~used):
             alive.append(len(tracks))
             tracks.append(_Live([dets[j]]))
-    kept = [t.members for t in tracks if len(t.members) >= min_length]
-    return _tracks(kept, video, image_width)
+    return [t.members for t in tracks]
 
 
 def link_greedy(detections: list[Detection], min_iou: float = 0.3, max_gap: int = 0,

@@ -1,0 +1,93 @@
+"""The robustness report's numbers as a table, a progress line and TensorBoard scalars: each
+perturbation's balanced accuracy by group beside the unperturbed one, and the drop (unperturbed
+minus perturbed: positive is worse). The scores themselves come from ``labelled`` (the same
+predict path), the perturbations from ``pedstate.tracks.perturb``.
+
+Example:
+    >>> base = with_drops({"overall": {"balanced_accuracy": 0.9}, "c02_front": {"balanced_accuracy": 0.8}}, None)
+    >>> hips = with_drops({"overall": {"balanced_accuracy": 0.85}, "c02_front": {"balanced_accuracy": 0.6}}, base)
+    >>> hips["c02_front"]["drop"], progress_line("hip_narrow", hips)
+    (0.2, 'hip_narrow: balanced accuracy 0.850 (drop 0.050); worst group c02_front 0.600 (drop 0.200)')
+    >>> print(robustness_table({"unperturbed": base, "perturbations": {"hip_narrow": hips}}))
+    | group | unperturbed | hip_narrow |
+    | --- | --- | --- |
+    | overall | 0.900 | 0.850 (0.050) |
+    | c02_front | 0.800 | 0.600 (0.200) |
+"""
+
+from __future__ import annotations
+
+import math
+
+KEPT = ("frames", "balanced_accuracy", "walking_recall", "standing_recall", "auroc")
+
+
+def _number(value):
+    return None if value is None or (isinstance(value, float) and math.isnan(value)) else float(value)
+
+
+def with_drops(scores: dict[str, dict], base: dict[str, dict] | None) -> dict[str, dict]:
+    """Per group the kept metrics (None where undefined) and, against ``base``, the drop in
+    balanced accuracy (unperturbed - perturbed, rounded to 1e-12; None where either is undefined)."""
+    out = {}
+    for group, m in scores.items():
+        row = {k: _number(m.get(k)) for k in KEPT}
+        if base is not None:
+            before, after = (base.get(group) or {}).get("balanced_accuracy"), row["balanced_accuracy"]
+            row["drop"] = None if before is None or after is None else round(before - after, 12)
+        out[group] = row
+    return out
+
+
+def _cell(value, fmt: str = "{:.3f}") -> str:
+    return "–" if value is None else fmt.format(value)
+
+
+def progress_line(name: str, rows: dict[str, dict]) -> str:
+    """One perturbation's overall score and its worst group (the largest drop)."""
+    overall = rows.get("overall", {})
+    line = f"{name}: balanced accuracy {_cell(overall.get('balanced_accuracy'))} (drop {_cell(overall.get('drop'))})"
+    groups = [(g, r) for g, r in rows.items() if g != "overall" and r.get("drop") is not None]
+    if groups:
+        g, r = max(groups, key=lambda gr: gr[1]["drop"])
+        line += f"; worst group {g} {_cell(r['balanced_accuracy'])} (drop {_cell(r['drop'])})"
+    return line
+
+
+def robustness_table(report: dict) -> str:
+    """Markdown: a row per group (overall first), the unperturbed balanced accuracy, then a column
+    per perturbation with cells "score (drop)"."""
+    base, perturbed = report["unperturbed"], report["perturbations"]
+    lines = ["| group | unperturbed | " + " | ".join(perturbed) + " |", "|" + " --- |" * (2 + len(perturbed))]
+    for group, row in base.items():
+        cells = [f"{_cell(p.get(group, {}).get('balanced_accuracy'))} ({_cell(p.get(group, {}).get('drop'))})"
+                 for p in perturbed.values()]
+        lines.append(f"| {group} | {_cell(row['balanced_accuracy'])} | " + " | ".join(cells) + " |")
+    return "\n".join(lines)
+
+
+def robustness_markdown(report: dict, command: str = "") -> str:
+    """``robustness.md``: what the cells are, and the table."""
+    head = ["# Robustness report", "",
+            "Balanced accuracy of the labelled frames by group under each perturbation "
+            "(`pedstate.tracks.perturb`); in brackets the drop from the unperturbed score "
+            "(unperturbed - perturbed: positive is worse). Seed "
+            f"{report.get('seed', 0)}, source frame rate {report.get('source_fps', 30):g} fps.", ""]
+    if command:
+        head += [f"    {command}", ""]
+    return "\n".join(head + [robustness_table(report), ""])
+
+
+def robustness_scalars(report: dict) -> dict[str, float]:
+    """``robustness/<perturbation>/<group>/balanced_accuracy`` (and ``.../drop``) for TensorBoard.
+
+    >>> robustness_scalars({"perturbations": {"mirrored": {"overall": {"balanced_accuracy": 0.9, "drop": 0.01}}}})
+    {'robustness/mirrored/overall/balanced_accuracy': 0.9, 'robustness/mirrored/overall/drop': 0.01}
+    """
+    out = {}
+    for name, rows in report["perturbations"].items():
+        for group, row in rows.items():
+            for key in ("balanced_accuracy", "drop"):
+                if row.get(key) is not None:
+                    out[f"robustness/{name}/{group}/{key}"] = float(row[key])
+    return out
