@@ -1,0 +1,138 @@
+"""The robustness report through predict's own path: a perturbation of size none gives the very
+same predictions, every perturbation reaches the predictions, and the report's outputs
+(metrics.json "robustness", robustness.md, the heatmap, TensorBoard)."""
+
+from __future__ import annotations
+
+import csv
+import json
+from pathlib import Path
+
+import numpy as np
+import pytest
+from omegaconf import OmegaConf
+
+from pedstate.errors import InputError
+from pedstate.evaluation.labelled import evaluate_files, predicted_clips
+from pedstate.prediction.stream import find_clips
+from pedstate.tracks.perturb import PERTURBATIONS
+from tests.helpers.checkpoints import CONFIGS, save_checkpoint
+from tests.helpers.files import people, write_alphapose
+from tests.helpers.tracks import make_track
+
+ROOT = Path(__file__).resolve().parents[3]
+
+
+@pytest.fixture(scope="module")
+def ckpt(tmp_path_factory) -> Path:
+    return save_checkpoint(tmp_path_factory.mktemp("ckpt") / "last.ckpt", CONFIGS["pose_box"])
+
+
+@pytest.fixture(scope="module")
+def clips(tmp_path_factory) -> tuple[Path, Path]:
+    """Two clips with track ids and one without (linked), 100 % labelled."""
+    root = tmp_path_factory.mktemp("robust")
+    poses = root / "poses"
+    poses.mkdir()
+    write_alphapose(poses / "walk_c00_side.json", people())
+    write_alphapose(poses / "walk_c02_front.json", {5: make_track(60, walking=True, seed=5)})
+    write_alphapose(poses / "still_c02_front.json", {0: make_track(60, walking=False, seed=6)}, with_ids=False)
+    rows = [("walk_c00_side", 3, f, "walking") for f in range(40)]
+    rows += [("walk_c00_side", 8, f, "standing") for f in [*range(12, 25), *range(28, 40)]]
+    rows += [("walk_c02_front", 5, f, "walking") for f in range(60)]
+    rows += [("still_c02_front", 0, f, "standing") for f in range(60)]
+    labels = root / "labels.csv"
+    with open(labels, "w", newline="") as f:
+        csv.writer(f).writerows([("clip", "track", "frame", "action"), *rows])
+    return poses, labels
+
+
+def config(ckpt, poses, labels, out, **kw):
+    base = OmegaConf.load(ROOT / "conf" / "evaluate.yaml")
+    for key in ("defaults", "hydra"):
+        base.pop(key, None)
+    return OmegaConf.merge(base, {"ckpt_path": str(ckpt), "input": str(poses), "labels": str(labels),
+                                  "paths": {"output_dir": str(out)}, "backend": "numpy", "plots": False, **kw})
+
+
+def predictions(cfg, perturbation=None) -> dict:
+    found = predicted_clips(cfg, find_clips(Path(cfg.input)), perturbation)
+    return {(clip, t.track_id): (t.frames.tobytes(), p.tobytes()) for clip, tracks, probs, _ in found
+            for t, p in zip(tracks, probs)}
+
+
+@pytest.fixture(scope="module")
+def unperturbed(ckpt, clips, tmp_path_factory):
+    cfg = config(ckpt, *clips, tmp_path_factory.mktemp("ev"))
+    return cfg, predictions(cfg)
+
+
+@pytest.mark.parametrize("name", list(PERTURBATIONS))
+def test_a_perturbation_of_size_none_gives_byte_identical_predictions(unperturbed, name):
+    cfg, before = unperturbed
+    assert predictions(cfg, PERTURBATIONS[name].zero()) == before
+
+
+@pytest.mark.parametrize("name", list(PERTURBATIONS))
+def test_every_perturbation_reaches_the_predictions(unperturbed, name):
+    cfg, before = unperturbed
+    after = predictions(cfg, PERTURBATIONS[name])
+    assert sorted(after) == sorted(before)  # the same people, ids kept
+    assert after != before
+
+
+def test_the_report_scores_each_perturbation_by_group_with_drops_table_heatmap_and_tensorboard(ckpt, clips, tmp_path):
+    pytest.importorskip("matplotlib")
+    from tensorboard.backend.event_processing.event_accumulator import EventAccumulator
+
+    out = tmp_path / "ev"
+    chosen = ["hip_narrow", "fps_15", "mirrored"]
+    evaluate_files(config(ckpt, *clips, out, perturb=chosen, plots=True, group_by=r"_(c\d\d_[a-z]+)$"))
+    m = json.loads((out / "metrics.json").read_text())
+    r = m["robustness"]
+    assert list(r["perturbations"]) == chosen
+    groups = ["overall", "c00_side", "c02_front"]
+    assert list(r["unperturbed"]) == groups
+    assert r["unperturbed"]["overall"]["balanced_accuracy"] == pytest.approx(m["metrics"]["balanced_accuracy"])
+    assert r["unperturbed"]["c02_front"]["balanced_accuracy"] == pytest.approx(
+        m["groups"]["rows"]["c02_front"]["metrics"]["balanced_accuracy"])
+    for name in chosen:
+        rows = r["perturbations"][name]
+        assert list(rows) == groups
+        for g in groups:
+            assert set(rows[g]) == {"frames", "balanced_accuracy", "walking_recall", "standing_recall", "auroc", "drop"}
+            assert rows[g]["drop"] == pytest.approx(r["unperturbed"][g]["balanced_accuracy"] - rows[g]["balanced_accuracy"])
+    assert r["perturbations"]["fps_15"]["overall"]["frames"] == pytest.approx(185 / 2, abs=4)  # half the frames
+    assert r["perturbations"]["mirrored"]["overall"]["frames"] == 185
+    table = (out / "robustness.md").read_text()
+    assert "| group | unperturbed | hip_narrow | fps_15 | mirrored |" in table
+    front = r["perturbations"]["hip_narrow"]["c02_front"]
+    assert f"{front['balanced_accuracy']:.3f} ({front['drop']:.3f})" in table.split("| c02_front |")[1].splitlines()[0]
+    assert (out / "plots" / "robustness.png").stat().st_size > 1000
+    tags = {"images": set(), "scalars": set()}
+    for events in (out / "tensorboard").glob("events.out.tfevents.*"):
+        found = EventAccumulator(str(events)).Reload().Tags()
+        for kind in tags:
+            tags[kind] |= set(found[kind])
+    assert "robustness/drops" in tags["images"]
+    assert {f"robustness/{n}/{g}/balanced_accuracy" for n in chosen for g in groups} <= tags["scalars"]
+
+
+def test_an_unknown_perturbation_is_named_before_any_prediction(ckpt, clips, tmp_path):
+    with pytest.raises(InputError, match="perturb: unknown perturbation 'hips_wide'"):
+        evaluate_files(config(ckpt, *clips, tmp_path / "ev", perturb=["hip_wide", "hips_wide"], ckpt_path="nowhere"))
+    assert not (tmp_path / "ev" / "predictions.csv").exists()
+
+
+def test_without_perturb_there_is_no_robustness_section(ckpt, clips, tmp_path):
+    evaluate_files(config(ckpt, *clips, tmp_path / "ev"))
+    assert "robustness" not in json.loads((tmp_path / "ev" / "metrics.json").read_text())
+    assert not (tmp_path / "ev" / "robustness.md").exists()
+
+
+def test_the_same_perturbation_draws_the_same_way_on_every_run(unperturbed):
+    cfg, _ = unperturbed
+    first = predictions(cfg, PERTURBATIONS["jitter_x2"])
+    assert predictions(cfg, PERTURBATIONS["jitter_x2"]) == first
+    assert predictions(OmegaConf.merge(cfg, {"perturb_seed": 1}), PERTURBATIONS["jitter_x2"]) != first
+    assert np.all([len(v[0]) for v in first.values()])
