@@ -43,6 +43,9 @@ def evaluate_checkpoint(cfg: DictConfig) -> float:
         from pedstate.evaluation.labelled import evaluate_files
 
         return evaluate_files(cfg)
+    if cfg.get("perturb"):
+        raise InputError("config", "perturb", "the robustness report re-scores labelled pose files",
+                         "pass input=<pose files> labels=<clip,track,frame,action CSV> with perturb=")
     out = Path(cfg.paths.output_dir)
     net, features, hp = load_checkpoint(cfg.ckpt_path)
     data = data_config(cfg)

@@ -136,3 +136,11 @@ def test_the_same_perturbation_draws_the_same_way_on_every_run(unperturbed):
     assert predictions(cfg, PERTURBATIONS["jitter_x2"]) == first
     assert predictions(OmegaConf.merge(cfg, {"perturb_seed": 1}), PERTURBATIONS["jitter_x2"]) != first
     assert np.all([len(v[0]) for v in first.values()])
+
+
+def test_perturb_without_labelled_files_is_an_error(ckpt, tmp_path):
+    from pedstate.evaluation.run import evaluate_checkpoint
+
+    cfg = config(ckpt, "x", "y", tmp_path / "ev", perturb="default", input=None, data={"_target_": "nowhere"})
+    with pytest.raises(InputError, match="perturb: the robustness report re-scores labelled pose files"):
+        evaluate_checkpoint(cfg)

@@ -8,8 +8,8 @@ import pytest
 
 from pedstate.tracks.detections import Detection
 from pedstate.tracks.keypoints import FLIP_PERM, J
-from pedstate.tracks.perturb import (FACE, HIPS, LIMBS, PERTURBATIONS, SETS, SHOULDERS, UPPER, Poses, Scene,
-                                     names, noise_sd, perturb_detections, relabelled, torso_vector)
+from pedstate.tracks.perturb import (FACE, HIPS, LIMBS, PERTURBATIONS, SETS, SHOULDERS, Poses, Scene, names, noise_sd,
+                                     perturb_detections, relabelled, torso_vector)
 from tests.helpers.files import people
 from tests.helpers.tracks import make_track
 
@@ -106,10 +106,12 @@ def test_torso_scales_hips_to_shoulders_and_carries_the_upper_body(name, factor)
     v0, _ = torso_vector(p.keypoints.astype(np.float64))
     v1, _ = torso_vector(out.keypoints.astype(np.float64))
     assert v1 == pytest.approx(factor * v0, abs=1e-3)
-    lower = others(UPPER)
+    upper = [J[n] for n in ("nose", "l_eye", "r_eye", "l_ear", "r_ear", "l_shoulder", "r_shoulder", "l_elbow",
+                            "r_elbow", "l_wrist", "r_wrist")]
+    lower = others(upper)
     assert np.array_equal(out.keypoints[:, lower], p.keypoints[:, lower])  # hips and legs stay
-    shift = out.keypoints[:, UPPER, :2] - p.keypoints[:, UPPER, :2]
-    assert shift == pytest.approx(np.repeat(((factor - 1) * v0)[:, None], len(UPPER), 1), abs=1e-3)
+    shift = out.keypoints[:, upper, :2] - p.keypoints[:, upper, :2]
+    assert shift == pytest.approx(np.repeat(((factor - 1) * v0)[:, None], len(upper), 1), abs=1e-3)
 
 
 def test_outline_hips_are_wider_and_higher_by_the_stated_rule():
@@ -196,6 +198,7 @@ def test_resampling_keeps_the_duration_and_interpolates(rate):
     assert np.array_equal(out.keypoints[on], p.keypoints[np.round(t[on]).astype(int)])  # source frames kept exactly
     moved = out.keypoints[:, J["nose"], 0] - kp[0, J["nose"], 0]
     assert moved == pytest.approx(3.0 * t, abs=1e-3)
+    assert np.array_equal(out.scores, p.scores[np.floor(t + 0.5).astype(int)])  # the nearest frame's score
 
 
 def test_resampling_does_not_bridge_a_gap():
