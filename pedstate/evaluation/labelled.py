@@ -173,11 +173,11 @@ def group_scores(labels: dict[Key, int], predicted: dict[Key, float], pattern: r
     y = np.array([labels[k] for k in keys], np.int64)
     have = np.array([k in predicted for k in keys], bool)
     p = np.array([predicted.get(k, 0.5) for k in keys], np.float64)
-    by_group = defaultdict(list)
-    for i, (clip, _, _) in enumerate(keys):
-        by_group[group_of(pattern, clip) if pattern is not None else OVERALL].append(i)
     rows = {OVERALL: scored_against(p, y, have, threshold)}
     if pattern is not None:
+        by_group = defaultdict(list)
+        for i, (clip, _, _) in enumerate(keys):
+            by_group[group_of(pattern, clip)].append(i)
         rows |= {name: scored_against(p[idx], y[idx], have[idx], threshold) for name, idx in sorted(by_group.items())}
     return rows
 

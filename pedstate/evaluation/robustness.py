@@ -40,7 +40,12 @@ def with_drops(scores: dict[str, dict], base: dict[str, dict] | None) -> dict[st
 
 
 def _cell(value, fmt: str = "{:.3f}") -> str:
-    return "–" if value is None else fmt.format(value)
+    """A number to three decimals; "–" where undefined; never "-0.000".
+
+    >>> _cell(-0.0004), _cell(None), _cell(0.1234)
+    ('0.000', '–', '0.123')
+    """
+    return "–" if value is None else fmt.format(round(value, 3) + 0.0)
 
 
 def progress_line(name: str, rows: dict[str, dict]) -> str:
