@@ -144,3 +144,20 @@ def test_perturb_without_labelled_files_is_an_error(ckpt, tmp_path):
     cfg = config(ckpt, "x", "y", tmp_path / "ev", perturb="default", input=None, data={"_target_": "nowhere"})
     with pytest.raises(InputError, match="perturb: the robustness report re-scores labelled pose files"):
         evaluate_checkpoint(cfg)
+
+
+def test_the_heatmap_draws_the_drops_on_a_diverging_scale_centred_at_zero_with_each_cell_annotated():
+    pytest.importorskip("matplotlib")
+    from pedstate.evaluation.plots import robustness_figure
+
+    base = {"overall": {"balanced_accuracy": 0.9}, "c02": {"balanced_accuracy": 0.8}}
+    report = {"unperturbed": base, "perturbations": {
+        "hip_narrow": {"overall": {"balanced_accuracy": 0.8, "drop": 0.1}, "c02": {"balanced_accuracy": 0.6, "drop": 0.2}},
+        "mirrored": {"overall": {"balanced_accuracy": 0.95, "drop": -0.05}, "c02": {"balanced_accuracy": None, "drop": None}}}}
+    ax = robustness_figure(report).axes[0]
+    image = ax.images[0]
+    assert image.cmap.name == "RdBu_r" and image.get_clim() == (-0.2, 0.2)
+    drops = np.ma.filled(image.get_array(), np.nan)
+    assert drops[0].tolist() == [0.1, -0.05] and drops[1, 0] == 0.2 and np.isnan(drops[1, 1])
+    assert sorted(t.get_text() for t in ax.texts) == ["+0.100\n0.800", "+0.200\n0.600", "-0.050\n0.950"]
+    assert "drop" in ax.get_title() and [t.get_text() for t in ax.get_xticklabels()] == ["hip_narrow", "mirrored"]
