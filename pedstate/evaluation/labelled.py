@@ -212,7 +212,8 @@ def perturbation_names(cfg: DictConfig) -> list[str]:
     try:
         return names(spec if spec is None or isinstance(spec, str) else list(spec))
     except ValueError as err:
-        raise InputError("config", "perturb", str(err), "pass perturb=default, perturb=all or perturb=[name,...]") from None
+        raise InputError("config", "perturb", str(err),
+                         "pass perturb=default, perturb=all or perturb=[name,...]") from None
 
 
 def write_predictions(path: Path, rows) -> None:

@@ -212,8 +212,8 @@ def robustness_figure(report: dict, title: str = "Robustness: drop in balanced a
     for i in range(len(groups)):
         for j in range(len(perturbed)):
             if np.isfinite(drop[i, j]):
-                ax.text(j, i, f"{round(drop[i, j], 3) + 0.0:+.3f}\n{score[i, j]:.3f}", ha="center", va="center", fontsize=6.5,
-                        color="white" if abs(drop[i, j]) > 0.6 * lim else "black")
+                ax.text(j, i, f"{round(drop[i, j], 3) + 0.0:+.3f}\n{score[i, j]:.3f}", ha="center", va="center",
+                        fontsize=6.5, color="white" if abs(drop[i, j]) > 0.6 * lim else "black")
     base = [report["unperturbed"][g].get("balanced_accuracy") for g in groups]
     ax.set_yticks(range(len(groups)), [f"{g} ({'–' if b is None else f'{b:.3f}'})" for g, b in zip(groups, base)],
                   fontsize=7)

@@ -253,7 +253,8 @@ def resampled(poses: Poses, rate, rng, scene: Scene) -> Poses:
     f = poses.frames
     if rate == scene.fps or not len(f):
         return poses
-    n = np.arange(np.ceil(f[0] * rate / scene.fps - 1e-9), np.floor(f[-1] * rate / scene.fps + 1e-9) + 1).astype(np.int64)
+    first, last = np.ceil(f[0] * rate / scene.fps - 1e-9), np.floor(f[-1] * rate / scene.fps + 1e-9)
+    n = np.arange(first, last + 1).astype(np.int64)
     s = source_time(n, rate, scene.fps)
     i = np.clip(np.searchsorted(f, np.floor(s + 1e-9), side="right") - 1, 0, len(f) - 1)
     w = np.clip(s - f[i], 0.0, None)

@@ -101,7 +101,8 @@ def test_the_report_scores_each_perturbation_by_group_with_drops_table_heatmap_a
         assert list(rows) == groups
         for g in groups:
             assert set(rows[g]) == {"frames", "balanced_accuracy", "walking_recall", "standing_recall", "auroc", "drop"}
-            assert rows[g]["drop"] == pytest.approx(r["unperturbed"][g]["balanced_accuracy"] - rows[g]["balanced_accuracy"])
+            before = r["unperturbed"][g]["balanced_accuracy"]
+            assert rows[g]["drop"] == pytest.approx(before - rows[g]["balanced_accuracy"])
     assert r["perturbations"]["fps_15"]["overall"]["frames"] == pytest.approx(185 / 2, abs=4)  # half the frames
     assert r["perturbations"]["mirrored"]["overall"]["frames"] == 185
     table = (out / "robustness.md").read_text()
@@ -152,8 +153,10 @@ def test_the_heatmap_draws_the_drops_on_a_diverging_scale_centred_at_zero_with_e
 
     base = {"overall": {"balanced_accuracy": 0.9}, "c02": {"balanced_accuracy": 0.8}}
     report = {"unperturbed": base, "perturbations": {
-        "hip_narrow": {"overall": {"balanced_accuracy": 0.8, "drop": 0.1}, "c02": {"balanced_accuracy": 0.6, "drop": 0.2}},
-        "mirrored": {"overall": {"balanced_accuracy": 0.95, "drop": -0.05}, "c02": {"balanced_accuracy": None, "drop": None}}}}
+        "hip_narrow": {"overall": {"balanced_accuracy": 0.8, "drop": 0.1},
+                       "c02": {"balanced_accuracy": 0.6, "drop": 0.2}},
+        "mirrored": {"overall": {"balanced_accuracy": 0.95, "drop": -0.05},
+                     "c02": {"balanced_accuracy": None, "drop": None}}}}
     ax = robustness_figure(report).axes[0]
     image = ax.images[0]
     assert image.cmap.name == "RdBu_r" and image.get_clim() == (-0.2, 0.2)

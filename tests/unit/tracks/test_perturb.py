@@ -94,9 +94,10 @@ def test_limbs_scale_each_segment_about_its_proximal_joint(name, factor):
         assert np.array_equal(out.keypoints[:, a], p.keypoints[:, a])  # shoulders and hips stay
     rest = others(*[chain[1:] for chain in LIMBS])
     assert np.array_equal(out.keypoints[:, rest], p.keypoints[:, rest])
-    assert out.boxes[:, 3] - out.boxes[:, 1] == pytest.approx(  # the box follows the feet
-        (p.boxes[:, 3] - p.boxes[:, 1]) + (factor - 1) * (p.keypoints[:, J["l_ankle"], 1] - p.keypoints[:, J["l_hip"], 1]),
-        abs=15)
+    lowered = out.keypoints[..., 1].max(1) - p.keypoints[..., 1].max(1)  # the feet, by (factor - 1) x 80 px
+    assert np.abs(lowered) == pytest.approx(np.full(len(lowered), abs(factor - 1) * 80), abs=3)
+    assert out.boxes[:, 3] - p.boxes[:, 3] == pytest.approx(lowered, abs=1e-3)  # the box's bottom follows them
+    assert out.boxes[:, 1] == pytest.approx(p.boxes[:, 1], abs=1e-3)  # the head stays
 
 
 @pytest.mark.parametrize("name,factor", [("torso_long", 1.15), ("torso_short", 0.85)])
@@ -158,7 +159,8 @@ def test_jitter_x2_doubles_the_tracks_own_noise():
     kp = base.keypoints.copy()
     kp[..., :2] = kp[0, :, :2] + rng.normal(0, 2.0, kp[..., :2].shape)  # still, with 2 px white noise
     p = base._replace(keypoints=kp.astype(np.float32))
-    before, after = noise_sd(p.frames, p.keypoints.astype(np.float64)), noise_sd(p.frames, run("jitter_x2", p).keypoints)
+    before = noise_sd(p.frames, p.keypoints.astype(np.float64))
+    after = noise_sd(p.frames, run("jitter_x2", p).keypoints)
     assert before == pytest.approx(np.full(17, 2.0), rel=0.12)
     assert after / before == pytest.approx(np.full(17, 2.0), rel=0.12)
 
@@ -241,7 +243,8 @@ def test_pose_height_scales_the_whole_person_about_the_box_centre(height):
 
 def test_detections_without_ids_are_perturbed_per_linked_person():
     tracks = people()  # two people, one with a gap
-    det = [Detection(int(f), b, k, 1.0, None) for t in tracks.values() for f, k, b in zip(t.frames, t.keypoints, t.boxes)]
+    det = [Detection(int(f), b, k, 1.0, None) for t in tracks.values()
+           for f, k, b in zip(t.frames, t.keypoints, t.boxes)]
     out = perturb_detections(det, PERTURBATIONS["leg_missing"], np.random.default_rng(1))
     assert [d.frame for d in out] == [d.frame for d in det] and all(d.track_id is None for d in out)
     for t, start in zip(tracks.values(), (0, len(tracks[3]))):
