@@ -6,7 +6,9 @@ towards or away from the car (frontal/back view, the hard case for leg-based cue
 any angle. Distances are log-uniform over ~3.5-22 m (more near ones leave the view early), so box heights spread over ~30-500 px.
 Body height: adults ~N(1.70, 0.09) m; about 12% children of 1.0-1.5 m. Steady walking speed
 ~N(1.35, 0.2) m/s clipped to 0.8-1.8 (Bohannon 1997, Age Ageing 26:15: comfortable gait speed
-1.3-1.46 m/s in adults).
+1.3-1.46 m/s in adults), and for one walker in four a stroll of 0.5-0.9 m/s: in the street many
+walk well below a laboratory's comfortable speed (looking at a phone or a shop window, waiting
+for a gap, the old, in company), and a slow walker is still walking.
 With ``library_fraction`` > 0, that share of the pedestrians move as recorded people do (the
 motion library, filmed on drawn bodies: ``pedstate.synthetic.filmed``); the rest, and every
 pedestrian by default, move by the procedural model (``behaviour``).
@@ -52,6 +54,13 @@ def _track_length(rng, p_short, n):
     return int(np.clip(np.exp(rng.normal(np.log(210), 0.55)), 61, n))
 
 
+def walking_speed(rng) -> float:
+    """A person's steady walking speed (m/s): comfortable, or for one in four a stroll."""
+    if rng.random() < 0.25:
+        return float(rng.uniform(0.5, 0.9))
+    return float(np.clip(rng.normal(1.35, 0.2), 0.8, 1.8))
+
+
 def _heading(rng):
     """(heading, kind): crossing the road, along a pavement, or any way.
 
@@ -95,7 +104,7 @@ def simulate_pedestrian(rng, cam, n, fps, p, u_kind, label="pedestrian"):
     L = _track_length(rng, p["short_track_fraction"], n)
     H = rng.uniform(1.0, 1.5) if rng.random() < 0.12 else float(np.clip(rng.normal(1.70, 0.09), 1.5, 1.95))
     body = Body.sample(rng, H)
-    speed = float(np.clip(rng.normal(1.35, 0.2), 0.8, 1.8))
+    speed = walking_speed(rng)
     heading, way = _heading(rng)
     crossing = way == "cross"
     kind = behaviour.sample_kind(u_kind, p["transition_fraction"], p["standing_fraction"])

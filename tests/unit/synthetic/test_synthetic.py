@@ -387,3 +387,12 @@ def test_the_annotator_changes_the_boxes_and_nothing_the_pose_estimator_sees(tmp
     poses = [k for k in ours if k.startswith("poses/")]
     assert poses and all(ours[k] == theirs[k] for k in poses)
     assert any(ours[k] != theirs[k] for k in ours if k.startswith("annotations/"))
+
+
+def test_one_walker_in_four_strolls():
+    from pedstate.synthetic.scene import walking_speed
+
+    rng = np.random.default_rng(0)
+    v = np.array([walking_speed(rng) for _ in range(4000)])
+    assert 0.5 <= v.min() and v.max() <= 1.8
+    assert 0.22 < np.mean(v < 0.9) < 0.28 and 1.3 < np.median(v[v >= 0.8]) < 1.4
