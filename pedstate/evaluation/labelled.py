@@ -306,6 +306,10 @@ def _report(cfg: DictConfig, out: Path, preds: list[TrackPrediction], result: di
              "(majority baseline, %s: %s), walking recall %s, standing recall %s, AUROC %s", c["labelled"],
              c["predicted"], c["missing"], fmt(m, "balanced_accuracy"), result["majority_class"],
              fmt(base, "balanced_accuracy"), fmt(m, "walking_recall"), fmt(m, "standing_recall"), fmt(m, "auroc"))
+    start = result["track_start"]
+    log.info("by position in the track (frames since its first): %s", "; ".join(
+        f"{name}: walking recall {fmt(row, 'walking_recall')}, standing recall {fmt(row, 'standing_recall')}"
+        for name, row in start.items()))
     groups = result.get("groups", {}).get("rows")
     if groups:
         log.info("by clip group (group_by=%s):\n%s", cfg.group_by, group_table(groups))

@@ -18,7 +18,8 @@ from pedstate.evaluation.tensorboard import evaluation_scalars, frame_scalars, l
 from pedstate.metrics.calibration import expected_calibration_error
 from pedstate.metrics.frame_metrics import RANKING, array_metrics, confusion_matrix, defined, majority_baseline
 from pedstate.metrics.slices import sliced_metrics
-from pedstate.metrics.track_metrics import TrackPrediction, flicker, frame_counts, scored_frames, transition_latency
+from pedstate.metrics.track_metrics import (TrackPrediction, by_track_position, flicker, frame_counts, scored_frames,
+                                           transition_latency)
 from pedstate.online.hysteresis import Hysteresis
 from pedstate.prediction.batch import predict_features
 
@@ -52,6 +53,7 @@ def evaluate_predictions(preds: list[TrackPrediction], majority_class: int = 1, 
         "ece": expected_calibration_error(f["p"], f["y"], bins),
         "transition_latency_frames": transition_latency(preds, threshold),
         "flicker": flicker(preds, threshold),
+        "track_start": by_track_position(preds, threshold),
         "threshold": threshold,
     } | ({} if f["height"] is None else
          {"slices": sliced_metrics(f["p"], f["y"], f["height"], f["occlusion"], threshold)}) \

@@ -96,3 +96,34 @@ def flicker(preds: list[TrackPrediction], threshold: float = 0.5) -> dict:
         frames += len(idx)
     per100 = lambda n: 100.0 * n / frames if frames else float("nan")  # noqa: E731
     return {"predicted_per_100": per100(pred_changes), "truth_per_100": per100(true_changes), "frames": frames}
+
+
+TRACK_START_BINS = (0, 10, 30)  # frames since the track's first: its first third of a second, up to 1 s, later
+
+
+def by_track_position(preds: list[TrackPrediction], threshold: float = 0.5, edges=TRACK_START_BINS) -> dict:
+    """Walking and standing recall of the scored frames by their position in their track (frames
+    since its first): how soon a new track's state is right. Bins ``[edges[i], edges[i+1])``, the
+    last one open, named like "0-9" and "30+".
+
+    >>> walker = TrackPrediction("a", np.arange(40), np.r_[np.zeros(10), np.ones(30)], np.ones(40, int), None, None)
+    >>> out = by_track_position([walker])
+    >>> out["0-9"]["walking_recall"], out["10-29"]["walking_recall"], out["30+"]["frames"]
+    (0.0, 1.0, 10)
+    """
+    names = [f"{a}-{b - 1}" for a, b in zip(edges[:-1], edges[1:])] + [f"{edges[-1]}+"]
+    out = {}
+    for k, name in enumerate(names):
+        p, y = [], []
+        for pr in preds:
+            pos = np.arange(len(pr.labels))
+            keep = (pr.labels >= 0) & (pos >= edges[k]) & ((pos < edges[k + 1]) if k + 1 < len(edges) else True)
+            p.append(pr.p_walking[keep])
+            y.append(pr.labels[keep])
+        p, y = np.concatenate(p) if p else np.zeros(0), np.concatenate(y) if y else np.zeros(0, int)
+        row = {"frames": int(len(y))}
+        for cls, key in ((1, "walking_recall"), (0, "standing_recall")):
+            if (y == cls).any():
+                row[key] = float(np.mean((p[y == cls] >= threshold) == bool(cls)))
+        out[name] = row
+    return out

@@ -85,6 +85,8 @@ def test_cli_scores_predict_output_with_missing_frames_wrong_by_group_with_plots
     ref = reference(labels, tmp_path / "preds.csv")
     assert {k: m["metrics"][k] for k in ref} == pytest.approx(ref, abs=1e-6)
     assert m["metrics_predicted_frames"]["frames"] == 125
+    assert list(m["track_start"]) == ["0-9", "10-29", "30+"]  # every predicted labelled frame, by track position
+    assert sum(r["frames"] for r in m["track_start"].values()) == 125
     assert sum(map(sum, m["confusion_matrix"]["counts"])) == 133
     rows = m["groups"]["rows"]
     assert sorted(rows) == ["c00_side", "c02_front"] and rows["c02_front"]["clips"] == 2
