@@ -18,6 +18,7 @@ from pedstate.evaluation.protocol import evaluate
 from pedstate.model.checkpoint import load_checkpoint
 from pedstate.online.hysteresis import Hysteresis
 from pedstate.prediction.batch import predict_tracks
+from pedstate.run_config import trusted_run_config
 
 log = logging.getLogger(__name__)
 
@@ -31,7 +32,12 @@ def data_config(cfg: DictConfig) -> DictConfig:
         raise InputError(cfg.ckpt_path, "data", f"no data given and no training config at {run_config}",
                          "pass data=default (the embedded data) or data=jaad data.root=/path/to/JAAD")
     log.info("data: as in %s", run_config)
-    return OmegaConf.load(run_config).data
+    # Someone else's run directory runs no code: only the targets of pedstate's own configs.
+    saved = trusted_run_config(run_config, fix="pass data=... on the command line (data=default for the embedded "
+                               "data, or data=jaad data.root=/path/to/JAAD) instead of the run's own")
+    if saved.get("data") is None:
+        raise InputError(run_config, "data", "the run's config names no data", "pass data=... on the command line")
+    return saved.data
 
 
 def evaluate_checkpoint(cfg: DictConfig) -> float:

@@ -24,6 +24,7 @@ from pedstate.evaluation.protocol import after_training as evaluate_after_traini
 from pedstate.evaluation.protocol import score_features
 from pedstate.metrics.frame_metrics import defined
 from pedstate.model.checkpoint import load_checkpoint
+from pedstate.run_config import trusted_run_config
 from pedstate.training.lifecycle import DIVERGED_LOSS, recorded
 from pedstate.training.module import MotionStateModule
 from pedstate.training.summary import run_summary
@@ -80,15 +81,20 @@ def resumed(cfg: DictConfig, overrides: list[str]) -> DictConfig:
     if not last.is_file():
         raise InputError(run, "resume", "no checkpoints/last.ckpt: the run stopped before its first checkpoint",
                          "start it again without resume")
-    base = OmegaConf.load(saved)
-    if "module" not in base or "_target_" not in base.get("loader", {}):
-        raise InputError(saved, "module", "written by an earlier pedstate, whose loader and module groups built "
-                         "no objects", "start the run again without resume")
     extra = [o.lstrip("+") for o in overrides if not o.startswith(("resume=", "hydra."))]
     groups = [o for o in extra if "." not in o.split("=", 1)[0]]
     if groups:
         raise InputError(run, "resume", f"cannot change config groups or top-level keys of a run: {groups}",
                          "resume with plain key=value overrides only, e.g. trainer.max_epochs=100")
+    # Someone else's run directory runs no code: only the targets of pedstate's own configs, or
+    # those the command line itself sets (key._target_=...).
+    base = trusted_run_config(saved, vouched=frozenset(o.split("=", 1)[0] for o in extra),
+                              fix="a run directory's config.yaml may only build pedstate's own objects; if you trust "
+                              "this run, vouch for that key on the command line (+<key>=<its value>), or start a "
+                              "new run")
+    if "module" not in base or "_target_" not in base.get("loader", {}):
+        raise InputError(saved, "module", "written by an earlier pedstate, whose loader and module groups built "
+                         "no objects", "start the run again without resume")
     merged = OmegaConf.merge(base, OmegaConf.from_dotlist(extra))
     merged.resume, merged.ckpt_path = str(run), str(last)
     return merged

@@ -159,3 +159,18 @@ def test_installed_configs_are_found_from_any_cwd_beside_the_users_own(wheel, tm
     where = subprocess.run([sys.executable, "-c", "import pedstate.cli as c; print(c.CONFIG_PATH)"], cwd=cwd,
                            env=env, capture_output=True, text=True, timeout=60)
     assert where.stdout.strip() == str(wheel / "pedstate" / "conf")
+
+
+def test_the_wheel_allows_the_same_run_config_targets_as_the_checkout(wheel, tmp_path):
+    """A run directory's config.yaml is checked against the targets of the shipped configs, which a
+    wheel has in pedstate/conf and pedstate/sweeps."""
+    from pedstate.run_config import allowed_targets
+
+    others = [p for p in os.environ.get("PYTHONPATH", "").split(os.pathsep) if p and Path(p).resolve() != ROOT]
+    env = {**cli_env(tmp_path), "PYTHONPATH": os.pathsep.join([str(wheel), *others])}
+    proc = subprocess.run([sys.executable, "-c", "import pedstate.run_config as r; print(r.__file__); "
+                           "print(*sorted(r.allowed_targets()))"], cwd=tmp_path, env=env, capture_output=True,
+                          text=True, timeout=60)
+    assert proc.returncode == 0, proc.stderr[-3000:]
+    where, targets = proc.stdout.splitlines()
+    assert where.startswith(str(wheel)) and targets.split() == sorted(allowed_targets())

@@ -25,6 +25,8 @@ from tests.helpers.cli import ROOT, TINY, cli_env, run_cli
 RUN = [*TINY, "data.num_videos=24", "loader.batch_size=1", "trainer.max_epochs=3", "seed=3"]
 SIGNAL_AT = ["+callbacks.signal._target_=tests.helpers.interrupt.SignalAt", "+callbacks.signal.epoch=1",
              "+callbacks.signal.batch=20"]
+# A resumed run builds only pedstate's own targets from its config.yaml, or those its command line vouches for.
+VOUCH = "+callbacks.signal._target_=tests.helpers.interrupt.SignalAt"
 
 
 @pytest.fixture(scope="module")
@@ -84,7 +86,7 @@ def test_sigterm_mid_epoch_checkpoints_that_batch_and_resumes_exactly(cache, ref
     assert f"resume={tmp_path}" in proc.stdout + proc.stderr  # the run says how to continue
     assert batches_done(tmp_path / "checkpoints" / "last.ckpt") == (1, 20, False)
     assert read_status(tmp_path)["status"] == "failed" and not (tmp_path / "metrics.json").exists()
-    run_cli("pedstate.train", f"resume={tmp_path}", cache=cache)
+    run_cli("pedstate.train", f"resume={tmp_path}", VOUCH, cache=cache)
     assert_same_run(metrics(tmp_path), reference)
     assert read_status(tmp_path)["status"] == "completed"
 
@@ -100,7 +102,7 @@ def test_sigkill_mid_epoch_is_reported_died_and_resumes_exactly(cache, reference
     assert status["status"] == "died" and str(status["pid"]) in status["error"]
     epoch, done, last = batches_done(tmp_path / "checkpoints" / "last.ckpt")
     assert epoch == 0 and last and done > 0  # the end of epoch 0, whatever its number of batches
-    resumed = run_cli("pedstate.train", f"resume={tmp_path}", cache=cache)
+    resumed = run_cli("pedstate.train", f"resume={tmp_path}", VOUCH, cache=cache)
     assert "ended without recording its end" in resumed.stdout + resumed.stderr  # said, then resumed
     assert_same_run(metrics(tmp_path), reference)
 
