@@ -25,12 +25,30 @@ Example:
 
 from __future__ import annotations
 
+import errno
 import os
 from collections.abc import Iterator
 from contextlib import contextmanager
 from pathlib import Path
 
-from pedstate.errors import InputError
+from pedstate.errors import DiskError, InputError
+
+# The errors that say the disk, not the path, is at fault.
+DISK_ERRORS = {errno.ENOSPC: "disk full", errno.EDQUOT: "disk quota exceeded", errno.EIO: "disk error"}
+
+
+def disk_error(err: BaseException, path=None, key: str = "output",
+               fix: str = "free space on that disk, or write to another one") -> DiskError | None:
+    """A ``DiskError`` for an ``OSError`` of a full, over-quota or failing disk; None for any other error.
+
+    >>> disk_error(OSError(errno.ENOSPC, "No space left on device"), "run/last.ckpt", "checkpoint").problem
+    'disk full (No space left on device)'
+    >>> disk_error(OSError(errno.EACCES, "Permission denied")) is None
+    True
+    """
+    if not isinstance(err, OSError) or err.errno not in DISK_ERRORS:
+        return None
+    return DiskError(path or err.filename or "disk", key, f"{DISK_ERRORS[err.errno]} ({err.strerror})", fix)
 
 
 def writable(target: Path, key: str = "output") -> Path:
@@ -63,8 +81,9 @@ def replacing(*targets: Path, key: str = "output") -> Iterator[list[Path]]:
     except OSError as err:
         if err.filename is not None and str(err.filename) not in {str(p) for p in temps + targets}:
             raise  # not ours: an input the block read
-        raise InputError(err.filename or targets[0], key, f"cannot be written ({err.strerror})",
-                         f"choose a {key} path on a writable disk with free space") from None
+        fix = f"choose a {key} path on a writable disk with free space"
+        raise disk_error(err, err.filename or targets[0], key, fix) or InputError(
+            err.filename or targets[0], key, f"cannot be written ({err.strerror})", fix) from None
     finally:
         for tmp in temps:
             tmp.unlink(missing_ok=True)

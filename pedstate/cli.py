@@ -2,9 +2,10 @@
 configs, the resolvers they use, and one way to show a user's mistake.
 
 A mistake in the user's files, config or overrides (``InputError``, ``ValueError``, an OmegaConf
-or instantiation error, a diverged run) is one line on stderr, ``error: <file or key>: <problem>
-(fix: ...)``, and exit code 2; ``HYDRA_FULL_ERROR=1`` shows the traceback instead, and in a
-multirun the error goes on to Hydra, so that the sweep records the failed job and runs the rest.
+or instantiation error, a diverged run) and a full or failing disk are one line on stderr,
+``error: <file or key>: <problem> (fix: ...)``, and exit code 2; ``HYDRA_FULL_ERROR=1`` shows the
+traceback instead, and in a multirun the error goes on to Hydra, so that the sweep records the
+failed job and runs the rest.
 """
 
 from __future__ import annotations
@@ -18,6 +19,7 @@ from contextlib import contextmanager
 from omegaconf import OmegaConf
 
 from pedstate import locations
+from pedstate.atomic import disk_error
 from pedstate.errors import DivergedError, InputError
 
 log = logging.getLogger("pedstate")
@@ -87,15 +89,18 @@ def user_facing(config_name: str, multirun: bool = False):
     """Run a command's body: a user error becomes one line and exit code 2 (see the module)."""
     try:
         yield
-    except user_errors() as err:
-        if multirun or os.environ.get("HYDRA_FULL_ERROR") == "1":
-            raise
-        line = message(err, config_name)
-        if logging.getLogger().handlers:  # a Hydra command's log file keeps it too
-            log.error("%s: %s", type(err).__name__, line)
-        print(f"error: {line}", file=sys.stderr)
-        sys.exit(EXIT_USER_ERROR)
     except BaseException as err:
+        # a full or failing disk is the user's to fix too, wherever it was met
+        shown = err if isinstance(err, user_errors()) else disk_error(err)
+        if shown is not None and not (multirun or os.environ.get("HYDRA_FULL_ERROR") == "1"):
+            line = message(shown, config_name)
+            if logging.getLogger().handlers:  # a Hydra command's log file keeps it too
+                try:
+                    log.error("%s: %s", type(shown).__name__, line)
+                except OSError:  # that log file's disk is full
+                    pass
+            print(f"error: {line}", file=sys.stderr)
+            sys.exit(EXIT_USER_ERROR)
         # Lightning turns SIGTERM into a SystemExit that would exit 0: say "terminated" instead.
         lightning = lightning_exceptions()
         if lightning and isinstance(err, lightning.SIGTERMException):

@@ -12,5 +12,10 @@ class InputError(ValueError):
         super().__init__(msg + (f" (fix: {fix})" if fix else ""))
 
 
+class DiskError(InputError):
+    """A file could not be written: its disk is full, over quota or failing (``OSError`` ENOSPC,
+    EDQUOT, EIO); ``problem`` begins with what happened ("disk full")."""
+
+
 class DivergedError(RuntimeError):
     """Training ended with a non-finite or absurd validation loss."""

@@ -21,7 +21,8 @@ import time
 import traceback
 from pathlib import Path
 
-from pedstate.errors import DivergedError, InputError
+from pedstate.atomic import disk_error
+from pedstate.errors import DiskError, DivergedError, InputError
 
 log = logging.getLogger(__name__)
 STATUS_FILE = "status.json"
@@ -35,8 +36,12 @@ DIVERGED_LOSS = 1e3
 def write_status(out: Path, **fields) -> None:
     out.mkdir(parents=True, exist_ok=True)
     tmp = out / f".{STATUS_FILE}.tmp"
-    tmp.write_text(json.dumps({**fields, "time": time.strftime("%Y-%m-%dT%H:%M:%S")}, indent=2))
-    tmp.replace(out / STATUS_FILE)  # atomic: a reader never sees half a file
+    try:
+        tmp.write_text(json.dumps({**fields, "time": time.strftime("%Y-%m-%dT%H:%M:%S")}, indent=2))
+        tmp.replace(out / STATUS_FILE)  # atomic: a reader never sees half a file
+    except OSError as err:
+        tmp.unlink(missing_ok=True)  # a full disk leaves no half-written status beside the last whole one
+        raise disk_error(err, out / STATUS_FILE, "status", "free space on the run directory's disk") or err
 
 
 def process_start(pid: int) -> str | None:
@@ -146,8 +151,16 @@ def recorded(task):
             result = task(cfg, *args, **kwargs)
             check_finite(out)
         except BaseException as err:  # KeyboardInterrupt and SystemExit are failures too
-            write_status(out, status="failed", error=describe(err),
-                         traceback=traceback.format_exc(limit=8), seconds=round(time.time() - started, 2))
+            # a full or failing disk, wherever the run wrote (checkpoints, logs, figures): one message
+            disk = disk_error(err, None, "run directory", f"free space on its disk, then continue with "
+                              f"python -m pedstate.train resume={out}")
+            try:
+                write_status(out, status="failed", error=describe(disk or err),
+                             traceback=traceback.format_exc(limit=8), seconds=round(time.time() - started, 2))
+            except (OSError, DiskError) as status_err:  # the disk is full: the error still reaches the user
+                log.warning("%s could not be written: %s", out / STATUS_FILE, status_err)
+            if disk is not None:
+                raise disk from None
             raise
         write_status(out, status="completed", objective=result, seconds=round(time.time() - started, 2))
         return result

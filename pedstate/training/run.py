@@ -25,6 +25,7 @@ from pedstate.evaluation.protocol import score_features
 from pedstate.metrics.frame_metrics import defined
 from pedstate.model.checkpoint import load_checkpoint
 from pedstate.run_config import trusted_run_config
+from pedstate.training.checkpoint_io import AtomicCheckpointIO
 from pedstate.training.lifecycle import DIVERGED_LOSS, recorded
 from pedstate.training.module import MotionStateModule
 from pedstate.training.summary import run_summary
@@ -137,7 +138,8 @@ def train(cfg: DictConfig, overrides: list[str] = ()) -> float | None:
         check_checkpoint(cfg.ckpt_path, module)
     loggers = list(instantiate(cfg.logger).values()) if cfg.get("logger") else []
     callbacks = list(instantiate(cfg.callbacks).values()) if cfg.get("callbacks") else []
-    trainer: L.Trainer = instantiate(cfg.trainer, logger=loggers, callbacks=callbacks)
+    # checkpoints whole or not at all under their names, on any disk (a full one is one message)
+    trainer: L.Trainer = instantiate(cfg.trainer, logger=loggers, callbacks=callbacks, plugins=[AtomicCheckpointIO()])
     log.info("run directory: %s", out)
     start_session(loggers, cfg, overrides)  # the HPARAMS session, open (and shown) while the run trains
     trainer.fit(module, datamodule=dm, ckpt_path=cfg.ckpt_path, weights_only=True)
