@@ -21,6 +21,7 @@ from pedstate.tracks.keypoints import NUM_JOINTS
 from pedstate.tracks.track import guard_keypoints
 
 DIGITS = re.compile(r"\d+")
+SIGNED = re.compile(r"\s*[+-]?\d+\s*")  # a file name that is a number: its sign counts ("-4" is no frame)
 
 
 @dataclass
@@ -46,7 +47,11 @@ MAX_FRAME = 2**31 - 1  # frame numbers are stored as int64 and offset; anything 
 
 
 def frame_number(image_id, path, entry: str) -> int:
-    """Frame number from an image id: 12, 12.0, "12.jpg", "frame_000012.png".
+    """Frame number from an image id: 12, 12.0, "12.jpg", "frame_000012.png", "cam1/000012.jpg".
+
+    The rule: an integer (or a whole float) is the frame; a string's file name without its
+    extension is the frame where it is a number, else the one group of digits in it. A name with
+    several numbers ("000012_cam1.jpg") is an error: which of them counts the frames is not known.
 
     >>> frame_number("frame_000012.png", "f.json", "detection 0")
     12
@@ -54,6 +59,10 @@ def frame_number(image_id, path, entry: str) -> int:
     Traceback (most recent call last):
     ...
     pedstate.errors.InputError: f.json: detection 0: image_id 1e+30 is not a frame number in 0..2147483647 ...
+    >>> frame_number("000012_cam1.jpg", "f.json", "detection 0")  # doctest: +ELLIPSIS
+    Traceback (most recent call last):
+    ...
+    pedstate.errors.InputError: f.json: detection 0: image_id '000012_cam1.jpg' holds several numbers (000012, 1): ...
     """
     if isinstance(image_id, bool) or image_id is None:
         frame = None
@@ -63,10 +72,15 @@ def frame_number(image_id, path, entry: str) -> int:
         whole = math.isfinite(image_id) and image_id.is_integer() and abs(image_id) <= MAX_FRAME
         frame = int(image_id) if whole else None
     else:
-        digits = DIGITS.findall(os.path.splitext(os.path.basename(str(image_id)))[0])  # the file stem
+        stem = os.path.splitext(os.path.basename(str(image_id)))[0]
+        digits = DIGITS.findall(stem)
         if not digits:
             raise InputError(path, entry, f"image_id {image_id!r} holds no frame number")
-        frame = int(digits[-1])
+        if len(digits) > 1:
+            raise InputError(path, entry, f"image_id {image_id!r} holds several numbers ({', '.join(digits)}): "
+                             "which one is the frame is ambiguous", "name each frame's image by one number "
+                             "(000012.jpg, frame_000012.png), or give image_id as the frame number")
+        frame = int(stem) if SIGNED.fullmatch(stem) else int(digits[0])
     if frame is None or not 0 <= frame <= MAX_FRAME:
         raise InputError(path, entry, f"image_id {image_id!r} is not a frame number in 0..{MAX_FRAME}",
                          "image_id must be the frame number or the frame's file name")

@@ -9,6 +9,7 @@ joints gives no box and is counted as skipped, never an error (OpenPose emits su
 
 from __future__ import annotations
 
+import re
 from pathlib import Path
 
 import numpy as np
@@ -28,6 +29,7 @@ from pedstate.tracks.detections import (
 BODY_25 = np.array([0, 16, 15, 18, 17, 5, 2, 6, 3, 7, 4, 12, 9, 13, 10, 14, 11])
 COCO_18 = np.array([0, 15, 14, 17, 16, 5, 2, 6, 3, 7, 4, 11, 8, 12, 9, 13, 10])
 LAYOUTS = {25: BODY_25, 18: COCO_18}
+LAST_NUMBER = re.compile(r"\d+$")
 
 
 def to_coco17(values, path, entry: str) -> np.ndarray:
@@ -55,7 +57,9 @@ def read_openpose(directory: str | Path, skips: dict | None = None) -> list[Dete
                          "OpenPose poses are one directory per video of per-frame *_keypoints.json files")
     detections = []
     for path in frame_files(directory):
-        frame = frame_number(path.name.removesuffix(".json").removesuffix("_keypoints"), path, "file name")
+        name = path.name.removesuffix(".json").removesuffix("_keypoints")
+        last = LAST_NUMBER.search(name)  # OpenPose numbers the frame last: video_0054_000000000193 -> 193
+        frame = frame_number(int(last.group()) if last else name, path, "file name")
         data = load_json(path)
         people = data.get("people") if isinstance(data, dict) else None
         if not isinstance(people, list):

@@ -109,3 +109,26 @@ def test_openpose_string_or_boolean_keypoint_names_the_file_and_is_skipped_when_
     assert err.value.path.endswith("video_0001_000000000000_keypoints.json") and err.value.entry == "person 1"
     dets = read_openpose(d, skips := {})
     assert len(dets) == 1 and skips == {"bad_person": 1} and np.isfinite(dets[0].keypoints).all()
+
+
+@pytest.mark.parametrize("image_id,frame", [(12, 12), ("12", 12), ("000012.jpg", 12), ("frame_000012.png", 12),
+                                            ("cam1/000012.jpg", 12), ("img12.jpeg", 12)])
+def test_image_id_frame_rule(tmp_path, image_id, frame):
+    """The frame is the number the image id is, or the one number in its file name."""
+    (det,) = read_alphapose(write(tmp_path, [alphapose_entry(image_id=image_id)]))
+    assert det.frame == frame
+
+
+@pytest.mark.parametrize("image_id", ["000012_cam1.jpg", "cam1_000012.jpg", "video_0001_000012.jpg", "12-13.jpg"])
+def test_image_id_with_several_numbers_is_ambiguous(tmp_path, image_id):
+    """Not the last (or first) number silently: ``000012_cam1.jpg`` would make every frame frame 1."""
+    path = write(tmp_path, [alphapose_entry(), alphapose_entry(image_id=image_id)])
+    with pytest.raises(InputError, match="several numbers") as err:
+        read_alphapose(path)
+    assert err.value.entry == "detection 1" and image_id in err.value.problem
+    assert len(read_alphapose(path, skips := {})) == 1 and skips == {"bad_detection": 1}
+
+
+def test_a_negative_number_as_image_id_text_is_no_frame(tmp_path):
+    with pytest.raises(InputError, match="not a frame number"):
+        read_alphapose(write(tmp_path, [alphapose_entry(image_id="-4.jpg")]))
