@@ -17,6 +17,7 @@ from __future__ import annotations
 import csv
 import json
 import logging
+import math
 import os
 import re
 from collections import defaultdict
@@ -31,6 +32,7 @@ from pedstate.evaluation.protocol import evaluate, write_plots
 from pedstate.metrics.frame_metrics import array_metrics, confusion_matrix, defined, majority_baseline
 from pedstate.metrics.track_metrics import TrackPrediction
 from pedstate.online.hysteresis import Hysteresis
+from pedstate.tracks.detections import MAX_FRAME
 from pedstate.tracks.track import LABELS
 
 log = logging.getLogger(__name__)
@@ -60,12 +62,9 @@ def read_labels(path: Path, strict: bool = True, skips: dict | None = None) -> d
     if not path.is_file():
         raise InputError(path, "labels", "not found", "pass labels=<CSV with columns clip,track,frame,action>")
     out: dict[Key, int] = {}
-    with open(path, newline="") as f:
+    with open(path, newline="", encoding="utf-8-sig") as f:  # -sig: a byte-order mark (Excel's) is no header
         reader = csv.DictReader(f)
-        missing = [c for c in LABEL_COLUMNS if c not in (reader.fieldnames or [])]
-        if missing:
-            raise InputError(path, "header", f"no column {', '.join(missing)} (found {reader.fieldnames})",
-                             "the first line must name the columns clip,track,frame,action")
+        reader.fieldnames = header(path, reader.fieldnames)
         for line, row in enumerate(reader, 2):
             action = (row["action"] or "").strip().lower()
             try:
@@ -73,10 +72,10 @@ def read_labels(path: Path, strict: bool = True, skips: dict | None = None) -> d
                     raise InputError(path, f"line {line}", f"action {row['action']!r}",
                                      f"action must be one of {sorted(LABELS)}")
                 try:
-                    key = (row["clip"].strip(), track_name(row["track"]), int(float(row["frame"])))
+                    key = (row["clip"].strip(), track_name(row["track"]), label_frame(row["frame"]))
                 except (ValueError, AttributeError):
                     raise InputError(path, f"line {line}", f"track {row['track']!r} / frame {row['frame']!r}",
-                                     "frame must be a number, track an id") from None
+                                     f"frame must be a whole number in 0..{MAX_FRAME}, track an id") from None
             except InputError:
                 if strict or skips is None:
                     raise
@@ -87,6 +86,32 @@ def read_labels(path: Path, strict: bool = True, skips: dict | None = None) -> d
     if not out:
         raise InputError(path, "labels", "no walking or standing row")
     return out
+
+
+def header(path: Path, fieldnames) -> list[str]:
+    """The label CSV's column names, matched by name in any order, case and spacing aside."""
+    names = [(n or "").strip().lower() for n in fieldnames or []]
+    missing = [c for c in LABEL_COLUMNS if c not in names]
+    if missing:
+        raise InputError(path, "header", f"no column {', '.join(missing)} (found {fieldnames})",
+                         "the first line must name the columns clip,track,frame,action (in any order)")
+    twice = sorted({c for c in LABEL_COLUMNS if names.count(c) > 1})
+    if twice:
+        raise InputError(path, "header", f"column {', '.join(twice)} given twice (found {fieldnames})",
+                         "name each of clip,track,frame,action once")
+    return names
+
+
+def label_frame(value: str) -> int:
+    """A label's frame: a whole number from 0 ("12", "12.0"); ValueError otherwise (-5, 3.5, inf).
+
+    >>> label_frame(" 12.0 ")
+    12
+    """
+    frame = float(value)
+    if not (math.isfinite(frame) and frame.is_integer() and 0 <= frame <= MAX_FRAME):
+        raise ValueError(f"no frame number: {value!r}")
+    return int(frame)
 
 
 def predicted_clips(cfg: DictConfig, clips):
