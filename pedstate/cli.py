@@ -108,6 +108,53 @@ def user_facing(config_name: str, multirun: bool = False):
         raise
 
 
+def hydra_error(err: Exception, config_name: str) -> str:
+    """One line for Hydra's own errors of the command line (an unknown group option or key, an
+    override it cannot parse), which Hydra would print over several lines with exit code 1.
+
+    >>> err = Exception("In 'train': Could not find 'model/nope'\\n\\nAvailable options in 'model':\\n\\tgru\\n"
+    ...                 "\\tlstm\\nConfig search path:\\n\\tprovider=main, path=file:///conf")
+    >>> hydra_error(err, "train")
+    "config: In 'train': Could not find 'model/nope' (fix: available options in 'model': gru, lstm)"
+    """
+    lines = [line.rstrip() for line in str(err).splitlines() if line.strip()]
+    lines = lines[:next((i for i, line in enumerate(lines) if line.startswith("Config search path")), len(lines))]
+    cause = err.__cause__
+    key = getattr(cause, "full_key", "") or "config"
+    problem = " ".join([lines[0] if lines else type(err).__name__, *([str(cause).splitlines()[0]] if cause else [])])
+    rest = [line.strip() for line in lines[1:]]
+    if rest and rest[0].startswith("Available options in"):
+        fix = f"{rest[0][0].lower()}{rest[0][1:]} {', '.join(rest[1:])}"
+    else:
+        fix = " ".join(rest) or f"see conf/{config_name}.yaml, or python -m pedstate.{config_name} --help"
+    return f"{key}: {problem} (fix: {fix})"
+
+
+def one_line_hydra_errors(config_name: str) -> None:
+    """Hydra's errors of the command line, met before the task runs, as ``user_facing`` shows a
+    user's mistake: one line, exit code 2 (``HYDRA_FULL_ERROR=1``: Hydra's traceback). Hydra has
+    no hook for them, so its reporter (``hydra._internal.utils.run_and_report``) is wrapped."""
+    from hydra._internal import utils as hydra_utils
+    from hydra.errors import ConfigCompositionException, OverrideParseException, SearchPathException
+
+    report = getattr(hydra_utils.run_and_report, "__wrapped__", hydra_utils.run_and_report)
+
+    @functools.wraps(report)
+    def run_and_report(func):
+        def reported():
+            try:
+                return func()
+            except (ConfigCompositionException, OverrideParseException, SearchPathException) as err:
+                if os.environ.get("HYDRA_FULL_ERROR") == "1":
+                    raise
+                print(f"error: {hydra_error(err, config_name)}", file=sys.stderr)
+                sys.exit(EXIT_USER_ERROR)
+
+        return report(reported)
+
+    hydra_utils.run_and_report = run_and_report
+
+
 def command(config_name: str):
     """Make ``task(cfg)`` a Hydra entry point on ``conf/<config_name>.yaml``, its user errors
     shown as ``user_facing`` shows them.
@@ -121,6 +168,7 @@ def command(config_name: str):
     import hydra
 
     register_resolvers()
+    one_line_hydra_errors(config_name)
 
     def decorate(task):
         @hydra.main(version_base="1.3", config_path=CONFIG_PATH, config_name=config_name)

@@ -193,6 +193,7 @@ def evaluate_files(cfg: DictConfig) -> float:
     """``python -m pedstate.evaluate input=... labels=...``: metrics.json, predictions.csv, plots/ and
     TensorBoard events in the run directory; returns the balanced accuracy."""
     from pedstate.prediction.stream import find_clips
+    from pedstate.tracks.linking import check_linking
 
     out = Path(cfg.paths.output_dir)
     out.mkdir(parents=True, exist_ok=True)
@@ -204,6 +205,7 @@ def evaluate_files(cfg: DictConfig) -> float:
             pattern = re.compile(cfg.group_by)
         except re.error as err:
             raise InputError(cfg.group_by, "group_by", f"not a regular expression ({err})") from None
+    check_linking(cfg.max_gap, cfg.min_similarity, cfg.min_length)
     clips = find_clips(Path(cfg.input), cfg.format)
     label_skips: dict = {}
     labels = read_labels(Path(cfg.labels), cfg.strict, label_skips)

@@ -24,8 +24,11 @@ def load_checkpoint(path: str | Path, map_location: str = "cpu") -> tuple[Motion
     except Exception as err:  # noqa: BLE001 (torch raises many types for bad files)
         raise InputError(path, "checkpoint", f"cannot be read safely ({type(err).__name__}: {err})",
                          "use a checkpoint written by pedstate.train") from None
+    if not isinstance(ckpt, dict):
+        raise InputError(path, "checkpoint", f"holds a {type(ckpt).__name__}, not a checkpoint (a dict of weights "
+                         "and hyper_parameters)", "use a checkpoint written by pedstate.train")
     hp = ckpt.get("hyper_parameters", {})
-    if "net" not in hp or "features" not in hp:
+    if not isinstance(hp, dict) or not isinstance(hp.get("net"), dict) or not isinstance(hp.get("features"), dict):
         raise InputError(path, "hyper_parameters", "no network/feature configuration stored",
                          "use a checkpoint written by pedstate.train")
     if not isinstance(ckpt.get("state_dict"), dict):
@@ -34,7 +37,7 @@ def load_checkpoint(path: str | Path, map_location: str = "cpu") -> tuple[Motion
     try:
         net = MotionStateNet(net_cfg.pop("group_dims"), **net_cfg)
         features = FeatureConfig(**hp["features"])
-    except (TypeError, ValueError) as err:
+    except (KeyError, TypeError, ValueError) as err:
         raise InputError(path, "hyper_parameters", f"not a network/feature configuration pedstate knows ({err})",
                          "use a checkpoint written by pedstate.train") from None
     state = {k.removeprefix("net."): v for k, v in ckpt["state_dict"].items() if k.startswith("net.")}

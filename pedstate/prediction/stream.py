@@ -36,9 +36,13 @@ def find_clips(path: Path, fmt: str = "auto") -> list[tuple[str, str, Path]]:
     files = sorted(path.glob("*.json"))
     if fmt == "openpose" or (fmt == "auto" and files and is_openpose(files[0])):
         return [(path.name, "openpose", path)]
-    if files:
-        return [(f.stem, "alphapose" if fmt == "auto" else fmt, f) for f in files]
     dirs = sorted(d for d in path.iterdir() if d.is_dir() and any(d.glob("*.json")))
+    if files:
+        if dirs:  # a clip per file; the folders are not read, and the log says so
+            log.warning("%s: %d folder(s) of pose files beside its %d %s files are not read: %s (pass input=<folder> "
+                        "to predict one)", path, len(dirs), len(files), "AlphaPose" if fmt == "auto" else fmt,
+                        ", ".join(d.name for d in dirs[:5]) + (", ..." if len(dirs) > 5 else ""))
+        return [(f.stem, "alphapose" if fmt == "auto" else fmt, f) for f in files]
     if dirs and fmt in ("auto", "openpose"):
         return [(d.name, "openpose", d) for d in dirs]
     raise InputError(path, "input", "no pose files (*.json) in this directory or its subdirectories")
@@ -111,7 +115,10 @@ def predict_files(cfg: DictConfig) -> int:
 
     if cfg.format not in ("auto", *READERS):
         raise InputError("config", "format", f"unknown pose format {cfg.format!r}", f"choose from {['auto', *READERS]}")
+    from pedstate.tracks.linking import check_linking
+
     hysteresis = states(cfg)
+    check_linking(cfg.max_gap, cfg.min_similarity, cfg.min_length)  # also where the input has ids: said at once
     clips = find_clips(Path(cfg.input), cfg.format)  # before the model: a wrong path fails at once
     out = Path(cfg.output)
     check_output(out, Path(cfg.input), clips)

@@ -21,12 +21,14 @@ measures against.
 
 from __future__ import annotations
 
+import math
 from collections import defaultdict
 from dataclasses import dataclass, field
 
 import numpy as np
 from scipy.optimize import linear_sum_assignment
 
+from pedstate.errors import InputError
 from pedstate.tracks.detections import Detection
 from pedstate.tracks.matching import greedy_pairs, iou
 from pedstate.tracks.track import UNKNOWN, Track
@@ -101,6 +103,29 @@ def similarity(live: list[_Live], dets: list[Detection], frame: int, iou_weight:
     return np.where(np.isnan(kp_sim), box_sim, iou_weight * box_sim + (1.0 - iou_weight) * np.nan_to_num(kp_sim))
 
 
+def check_linking(max_gap, min_similarity, min_length) -> None:
+    """The linking settings as ``python -m pedstate.predict`` (and evaluate) take them: ``max_gap``
+    a whole number >= 0, ``min_similarity`` a number in [0, 1] (similarities are), ``min_length``
+    a whole number >= 1. Anything else is an InputError naming the key: -1 or 5 would make every
+    detection its own one-frame track without a word.
+
+    >>> check_linking(12, 0.3, 1)
+    >>> check_linking(-1, 0.3, 1)  # doctest: +ELLIPSIS
+    Traceback (most recent call last):
+    ...
+    pedstate.errors.InputError: config: max_gap: must be a whole number >= 0, got -1 ...
+    """
+    whole = lambda v: type(v) is int or (type(v) is float and v.is_integer())  # noqa: E731 (no bools, no text)
+    number = lambda v: type(v) in (int, float) and math.isfinite(v)  # noqa: E731
+    checks = [("max_gap", max_gap, whole(max_gap) and max_gap >= 0, "a whole number >= 0", "max_gap=12"),
+              ("min_similarity", min_similarity, number(min_similarity) and 0 <= min_similarity <= 1,
+               "a number in [0, 1]", "min_similarity=0.3"),
+              ("min_length", min_length, whole(min_length) and min_length >= 1, "a whole number >= 1", "min_length=1")]
+    for key, value, ok, what, example in checks:
+        if not ok:
+            raise InputError("config", key, f"must be {what}, got {value!r}", f"e.g. {example}")
+
+
 def link_detections(detections: list[Detection], min_similarity: float = 0.3, max_gap: int = 12,
                     video: str = "video", image_width: float = 1920.0, iou_weight: float = 0.5,
                     min_length: int = 1) -> list[Track]:
@@ -117,6 +142,7 @@ def link_detections(detections: list[Detection], min_similarity: float = 0.3, ma
         >>> [(t.track_id, bool(t.boxes[0, 0] < 50), len(t)) for t in link_detections(a + b)]
         [('0', True, 9), ('1', False, 10)]
     """
+    check_linking(max_gap, min_similarity, min_length)
     by_frame: dict[int, list[Detection]] = defaultdict(list)
     for d in detections:
         by_frame[d.frame].append(d)

@@ -35,3 +35,28 @@ def test_hydra_full_error_shows_the_traceback(tmp_path, monkeypatch):
     proc = run_cli("pedstate.evaluate", f"ckpt_path={tmp_path}/missing.ckpt", f"hydra.run.dir={tmp_path}/run",
                    cache=tmp_path / "cache", check=False, cwd=tmp_path)
     assert proc.returncode == 1 and "Traceback" in proc.stderr and "InputError" in proc.stderr
+
+
+CONFIG_MISTAKES = [  # (command, arguments with one mistake in the config, what the one line must name)
+    ("pedstate.train", ["trainer.max_epochs=abc"], "trainer.max_epochs: must be a whole number >= 1, got 'abc'"),
+    ("pedstate.train", ["trainer.max_epochs=1e9"], "trainer.max_epochs: must be a whole number >= 1, got 1000000000.0"),
+    ("pedstate.train", ["trainer.max_epochs=-1"], "trainer.max_epochs: must be a whole number >= 1, got -1"),
+    ("pedstate.train", ["trainer.max_epochs=null"], "trainer.max_epochs: must be a whole number >= 1, got None"),
+    ("pedstate.predict", ["input={tmp}", "output={tmp}/p.csv", "max_gap=abc"], "max_gap: must be a whole number"),
+    ("pedstate.predict", ["input={tmp}", "output={tmp}/p.csv", "min_similarity=5"], "min_similarity: must be a number"),
+    ("pedstate.predict", ["input={tmp}", "output={tmp}/p.csv", "min_length=abc"], "min_length: must be a whole number"),
+    # Hydra's own errors of the command line
+    ("pedstate.train", ["model=nope"], "Could not find 'model/nope' (fix: available options in 'model': gru, lstm)"),
+    ("pedstate.train", ["trainer.max_epoch=3"], "trainer.max_epoch: Could not override 'trainer.max_epoch'"),
+    ("pedstate.evaluate", ["trainer.max_epochs=[", "plots=false"], "no viable alternative at input '['"),
+]
+
+
+@pytest.mark.parametrize("command,args,names", CONFIG_MISTAKES, ids=[" ".join(a) for _, a, _ in CONFIG_MISTAKES])
+def test_a_config_mistake_is_one_line_and_exit_code_2(command, args, names, tmp_path):
+    proc = run_cli(command, *(a.format(tmp=tmp_path) for a in args), RUN.format(tmp=tmp_path),
+                   cache=tmp_path / "cache", check=False, cwd=tmp_path)
+    assert proc.returncode == 2, proc.stderr[-2000:]
+    errors = [line for line in proc.stderr.splitlines() if line.startswith("error: ")]
+    assert len(errors) == 1 and names in errors[0], proc.stderr[-2000:]
+    assert "Traceback" not in proc.stderr + proc.stdout and "HYDRA_FULL_ERROR" not in proc.stderr
