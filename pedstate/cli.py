@@ -84,6 +84,36 @@ def message(err: BaseException, config_name: str) -> str:
     return str(err)
 
 
+class Stopped(KeyboardInterrupt):
+    """SIGTERM, raised where a command stands (as Ctrl-C raises KeyboardInterrupt), so that its
+    clean-up runs: temporary files are removed, earlier outputs stay whole."""
+
+    def __init__(self, signum: int):
+        super().__init__(signum)
+        self.signum = signum
+
+
+@contextmanager
+def stoppable():
+    """Within it, SIGTERM raises ``Stopped`` in the main thread (by default it ends the process
+    on the spot, leaving temporary files); ``user_facing`` shows either signal as one line."""
+    import signal
+    import threading
+
+    if threading.current_thread() is not threading.main_thread():
+        yield
+        return
+
+    def stop(signum, frame):
+        raise Stopped(signum)
+
+    previous = signal.signal(signal.SIGTERM, stop)
+    try:
+        yield
+    finally:
+        signal.signal(signal.SIGTERM, previous)
+
+
 @contextmanager
 def user_facing(config_name: str, multirun: bool = False):
     """Run a command's body: a user error becomes one line and exit code 2 (see the module)."""
@@ -101,6 +131,13 @@ def user_facing(config_name: str, multirun: bool = False):
                     pass
             print(f"error: {line}", file=sys.stderr)
             sys.exit(EXIT_USER_ERROR)
+        if isinstance(err, KeyboardInterrupt) and not (multirun or os.environ.get("HYDRA_FULL_ERROR") == "1"):
+            import signal
+
+            signum = getattr(err, "signum", signal.SIGINT)  # Ctrl-C, or SIGTERM where ``stoppable``
+            print(f"error: stopped by {signal.Signals(signum).name}: outputs it had not finished were not written",
+                  file=sys.stderr)
+            sys.exit(128 + signum)
         # Lightning turns SIGTERM into a SystemExit that would exit 0: say "terminated" instead.
         lightning = lightning_exceptions()
         if lightning and isinstance(err, lightning.SIGTERMException):

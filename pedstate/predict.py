@@ -8,14 +8,15 @@ shipped model (``pedstate.pretrained``).
 
 from __future__ import annotations
 
-from pedstate.cli import command
+from pedstate.cli import command, stoppable
 
 
 @command("predict")
 def main(cfg) -> int:
     from pedstate.prediction.stream import predict_files
 
-    return predict_files(cfg)
+    with stoppable():  # SIGTERM as Ctrl-C: one line, the earlier output whole, no temporary file left
+        return predict_files(cfg)
 
 
 if __name__ == "__main__":
