@@ -133,7 +133,7 @@ class OnlineEstimator:
             net = OnnxNet(path)
         elif backend in ("numpy", "fast", "auto"):
             load = FastNet.load if (default_backend() if backend == "auto" else backend) == "fast" else NumpyNet.load
-            net = load(path.parent / meta["numpy_weights"])
+            net = load(export_file(path, meta.get("numpy_weights"), "numpy_weights"))
         else:
             raise ValueError(f"an export runs on backend 'onnx', 'fast', 'numpy' or 'auto', got {backend!r}")
         return cls(net, FeatureConfig(**meta["features"]), meta["groups"], max_age, image_width=image_width,
@@ -239,16 +239,35 @@ class OnlineEstimator:
         return keypoints, boxes
 
 
+def export_file(path: Path, name, key: str) -> Path:
+    """The file ``name`` that an export's .json names, beside it: a plain file name in the export's
+    folder, never a path out of it (``../x.npz``, ``/etc/x``, a link that leads elsewhere).
+
+    >>> export_file(Path("/models/model.onnx"), "model.npz", "numpy_weights")
+    PosixPath('/models/model.npz')
+    >>> export_file(Path("/models/model.onnx"), "../other/model.npz", "numpy_weights")  # doctest: +ELLIPSIS
+    Traceback (most recent call last):
+    ...
+    pedstate.errors.InputError: /models/model.json: numpy_weights: '../other/model.npz' is not a file name in ...
+    """
+    folder = path.parent
+    plain = isinstance(name, str) and name not in ("", ".", "..") and Path(name).name == name and "\\" not in name
+    if not plain or (folder / name).resolve().parent != folder.resolve():
+        raise InputError(path.with_suffix(".json"), key, f"{name!r} is not a file name in the export's folder "
+                         f"{folder}", f"export again: python -m pedstate.export ckpt_path=... output={path}")
+    return folder / name
+
+
 def check_export_files(path: Path, meta: dict) -> None:
     """The .onnx and .npz beside an export's .json are the ones it was written with (their
     hashes), and the weights are finite: a half-replaced or damaged export is refused."""
     for name, digest in meta.get("sha256", {}).items():
-        file = path.parent / name
+        file = export_file(path, name, "sha256")
         if not file.is_file() or hashlib.sha256(file.read_bytes()).hexdigest() != digest:
             raise InputError(file, "export", f"does not belong to {path.with_suffix('.json').name} (missing, "
                              "replaced or damaged)", "export again: python -m pedstate.export ckpt_path=... "
                              f"output={path}")
-    npz = path.parent / meta.get("numpy_weights", path.with_suffix(".npz").name)
+    npz = export_file(path, meta.get("numpy_weights", path.with_suffix(".npz").name), "numpy_weights")
     if npz.is_file():
         with np.load(npz, allow_pickle=False) as z:
             bad = [k for k in z.files if z[k].dtype.kind == "f" and not np.isfinite(z[k]).all()]
