@@ -48,10 +48,14 @@ def allowed_targets() -> frozenset[str]:
     return frozenset(t for t in found if isinstance(t, str) and "${" not in t)
 
 
-def trusted_run_config(path: Path, fix: str = "", vouched: frozenset[str] = frozenset()) -> DictConfig:
+def trusted_run_config(path: Path, fix: str = "", vouched: frozenset[str] = frozenset(),
+                       here: dict[str, str] | None = None) -> DictConfig:
     """The run's config, resolved, with no interpolation left and no ``_target_`` outside
     ``allowed_targets()``; ``fix`` is what the error tells the user to do. ``vouched``: dotted
-    ``_target_`` keys the user's own command line sets (``callbacks.x._target_``), not checked."""
+    ``_target_`` keys the user's own command line sets (``callbacks.x._target_``), not checked.
+    ``here``: the directories of this machine and run for keys of the saved config
+    (``{"paths.cache_dir": ...}``); every value at or under the saved directory is moved there,
+    so that a run made elsewhere (another user, another machine) writes nowhere but here."""
     path = Path(path)
     try:
         raw = OmegaConf.load(path)
@@ -61,6 +65,12 @@ def trusted_run_config(path: Path, fix: str = "", vouched: frozenset[str] = froz
                          f"{str(err).splitlines()[0] if str(err) else ''})", fix) from None
     if not isinstance(container, dict):
         raise InputError(path, "config", "not a mapping of config keys", fix)
+    moves = {}
+    for key, now in (here or {}).items():
+        saved = OmegaConf.select(OmegaConf.create(container), key, default=None)
+        if isinstance(saved, str) and saved.rstrip("/") and saved.rstrip("/") != str(now).rstrip("/"):
+            moves[saved.rstrip("/")] = str(now).rstrip("/")
+    container = _moved(container, moves)
     for key, value, is_target in _leaves(container, ""):
         # "\\${x}" in the file resolves to the text "${x}", which would be resolved again when
         # built, after this check: refuse it.
@@ -85,3 +95,21 @@ def _leaves(node, prefix: str, is_target: bool = False):
             yield from _leaves(value, f"{prefix}[{i}]")
     else:
         yield prefix, node, is_target
+
+
+def _moved(node, moves: dict[str, str]):
+    """``node`` with every string that is one of ``moves``' directories, or a path under it, moved
+    to where ``moves`` maps that directory.
+
+    >>> _moved({"a": ["/old/run/checkpoints", "/old/runs"], "b": "/old/run"}, {"/old/run": "/new"})
+    {'a': ['/new/checkpoints', '/old/runs'], 'b': '/new'}
+    """
+    if isinstance(node, dict):
+        return {k: _moved(v, moves) for k, v in node.items()}
+    if isinstance(node, list):
+        return [_moved(v, moves) for v in node]
+    if isinstance(node, str):
+        for old, new in moves.items():
+            if node == old or node.startswith(old + "/"):
+                return new + node[len(old):]
+    return node

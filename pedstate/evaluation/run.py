@@ -34,7 +34,8 @@ def data_config(cfg: DictConfig) -> DictConfig:
     log.info("data: as in %s", run_config)
     # Someone else's run directory runs no code: only the targets of pedstate's own configs.
     saved = trusted_run_config(run_config, fix="pass data=... on the command line (data=default for the embedded "
-                               "data, or data=jaad data.root=/path/to/JAAD) instead of the run's own")
+                               "data, or data=jaad data.root=/path/to/JAAD) instead of the run's own",
+                               here={"paths.cache_dir": cfg.paths.cache_dir})  # this machine's cache, not the run's
     if saved.get("data") is None:
         raise InputError(run_config, "data", "the run's config names no data", "pass data=... on the command line")
     return saved.data

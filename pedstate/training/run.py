@@ -104,7 +104,9 @@ def resumed(cfg: DictConfig, overrides: list[str]) -> DictConfig:
                          "resume with plain key=value overrides only, e.g. trainer.max_epochs=100")
     # Someone else's run directory runs no code: only the targets of pedstate's own configs, or
     # those the command line itself sets (key._target_=...).
-    base = trusted_run_config(saved, vouched=frozenset(o.split("=", 1)[0] for o in extra),
+    # Moved or copied from elsewhere, it writes into its directory here and this machine's cache.
+    here = {"paths.output_dir": cfg.paths.output_dir, "paths.cache_dir": cfg.paths.cache_dir}
+    base = trusted_run_config(saved, vouched=frozenset(o.split("=", 1)[0] for o in extra), here=here,
                               fix="a run directory's config.yaml may only build pedstate's own objects; if you trust "
                               "this run, vouch for that key on the command line (+<key>=<its value>), or start a "
                               "new run")

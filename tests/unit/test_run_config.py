@@ -119,3 +119,29 @@ def test_resolved_values_are_what_is_returned(tmp_path):
     cfg = trusted_run_config(path)
     assert OmegaConf.to_container(cfg.data) == {"_target_": SOURCE, "num_videos": 4}
     assert not OmegaConf.is_interpolation(cfg, "data")
+
+
+def test_a_run_made_elsewhere_is_read_as_here(tmp_path):
+    """Its run directory and cache as saved on another machine: moved to this run's and this cache."""
+    path = tmp_path / "config.yaml"
+    path.write_text("paths: {output_dir: /home/someone/run, cache_dir: /home/someone/.cache/pedstate}\n"
+                    f"data: {{_target_: {SOURCE}, cache_dir: /home/someone/.cache/pedstate}}\n"
+                    "callbacks: {last: {dirpath: /home/someone/run/checkpoints}}\nother: /home/someone/runs/x\n")
+    cfg = trusted_run_config(path, here={"paths.output_dir": "/here/run", "paths.cache_dir": "/here/cache/"})
+    assert cfg.paths == {"output_dir": "/here/run", "cache_dir": "/here/cache"}
+    assert cfg.data.cache_dir == "/here/cache" and cfg.callbacks.last.dirpath == "/here/run/checkpoints"
+    assert cfg.other == "/home/someone/runs/x"  # not under the run directory: as saved
+
+
+def test_resume_of_a_copied_run_writes_into_its_directory_here(tmp_path):
+    from pedstate.training.run import resumed
+
+    run = tmp_path / "copied_run"
+    (run / "checkpoints").mkdir(parents=True)
+    (run / "checkpoints" / "last.ckpt").write_bytes(b"")
+    (run / "config.yaml").write_text((PRETRAINED / "config.yaml").read_text())  # saved elsewhere: <run>, /work/...
+    here = OmegaConf.create({"resume": str(run), "paths": {"output_dir": str(run), "cache_dir": str(tmp_path / "c")}})
+    cfg = resumed(here, [f"resume={run}"])
+    assert cfg.paths.output_dir == str(run) and cfg.trainer.default_root_dir == str(run)
+    assert {c.dirpath for c in cfg.callbacks.values() if "dirpath" in c} == {str(run / "checkpoints")}
+    assert cfg.data.cache_dir == str(tmp_path / "c") and cfg.loader.feature_cache_dir == str(tmp_path / "c/features")
