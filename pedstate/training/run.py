@@ -61,19 +61,21 @@ def check_optimizer(factory, net) -> None:
                          "optimizer.lr and optimizer.weight_decay must be numbers, lr > 0, weight_decay >= 0") from None
 
 
-def check_max_epochs(value) -> None:
+def check_max_epochs(value, init_weights: bool = False) -> None:
     """``trainer.max_epochs`` is a whole number >= 1: Lightning reads -1 as "for ever" and null as
-    1000, and a text or 1e9 would be its traceback mid-start.
+    1000, and a text or 1e9 would be its traceback mid-start. 0 only beside ``init_weights``: a
+    run that tests the weights it starts from.
 
-    >>> check_max_epochs(60)
+    >>> check_max_epochs(60), check_max_epochs(0, init_weights=True)
+    (None, None)
     >>> check_max_epochs(-1)  # doctest: +ELLIPSIS
     Traceback (most recent call last):
     ...
     pedstate.errors.InputError: config: trainer.max_epochs: must be a whole number >= 1, got -1 ...
     """
-    if type(value) is not int or value < 1:
+    if type(value) is not int or value < (0 if init_weights else 1):
         raise InputError("config", "trainer.max_epochs", f"must be a whole number >= 1, got {value!r}",
-                         "e.g. trainer.max_epochs=60")
+                         "e.g. trainer.max_epochs=60 (0 only with init_weights=: a run that tests those weights)")
 
 
 def quarantine(out: Path) -> Path | None:
@@ -140,7 +142,7 @@ def train(cfg: DictConfig, overrides: list[str] = ()) -> float | None:
         cfg = resumed(cfg, list(overrides))
         log.info("resuming %s from %s", cfg.resume, cfg.ckpt_path)
     out = Path(cfg.paths.output_dir)
-    check_max_epochs(cfg.trainer.get("max_epochs"))
+    check_max_epochs(cfg.trainer.get("max_epochs"), init_weights=bool(cfg.get("init_weights")))
     L.seed_everything(cfg.seed, workers=True)
     if not cfg.get("resume"):
         (out / "config.yaml").write_text(OmegaConf.to_yaml(cfg, resolve=True))

@@ -41,6 +41,7 @@ CONFIG_MISTAKES = [  # (command, arguments with one mistake in the config, what 
     ("pedstate.train", ["trainer.max_epochs=abc"], "trainer.max_epochs: must be a whole number >= 1, got 'abc'"),
     ("pedstate.train", ["trainer.max_epochs=1e9"], "trainer.max_epochs: must be a whole number >= 1, got 1000000000.0"),
     ("pedstate.train", ["trainer.max_epochs=-1"], "trainer.max_epochs: must be a whole number >= 1, got -1"),
+    ("pedstate.train", ["trainer.max_epochs=0"], "trainer.max_epochs: must be a whole number >= 1, got 0"),
     ("pedstate.train", ["trainer.max_epochs=null"], "trainer.max_epochs: must be a whole number >= 1, got None"),
     ("pedstate.predict", ["input={tmp}", "output={tmp}/p.csv", "max_gap=abc"], "max_gap: must be a whole number"),
     ("pedstate.predict", ["input={tmp}", "output={tmp}/p.csv", "min_similarity=5"], "min_similarity: must be a number"),
