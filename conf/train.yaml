@@ -3,7 +3,9 @@ defaults:
   - _self_
   - paths: default
   - data: default
+  - motion: procedural  # how generated pedestrians move: procedural | library | mixed
   - loader: default
+  - augment: none
   - features: all
   - model: gru
   - optimizer: adam

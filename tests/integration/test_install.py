@@ -2,6 +2,7 @@
 
 from __future__ import annotations
 
+import json
 import os
 import shutil
 import subprocess
@@ -131,7 +132,7 @@ def wheel(tmp_path_factory) -> Path:
     return d / "site"
 
 
-def test_the_wheel_ships_every_config_and_sweep_and_the_pretrained_model(wheel):
+def test_the_wheel_ships_every_config_and_sweep_the_pretrained_model_and_the_motion_library(wheel):
     for top in ("conf", "sweeps"):
         shipped = sorted(p.relative_to(wheel / "pedstate" / top) for p in (wheel / "pedstate" / top).rglob("*.yaml"))
         assert shipped == sorted(p.relative_to(ROOT / top) for p in (ROOT / top).rglob("*.yaml")) != []
@@ -139,6 +140,8 @@ def test_the_wheel_ships_every_config_and_sweep_and_the_pretrained_model(wheel):
     if pretrained.is_dir():  # the shipped default model, where the checkout has one
         files = sorted(p.name for p in pretrained.iterdir() if p.is_file() and p.suffix != ".pyc")
         assert files and all((wheel / "pedstate" / "pretrained" / f).is_file() for f in files)
+    library = sorted(p.name for p in (ROOT / "pedstate" / "motion" / "library").iterdir() if p.is_file())
+    assert library and all((wheel / "pedstate" / "motion" / "library" / f).is_file() for f in library)
 
 
 def test_installed_configs_are_found_from_any_cwd_beside_the_users_own(wheel, tmp_path):
@@ -159,6 +162,25 @@ def test_installed_configs_are_found_from_any_cwd_beside_the_users_own(wheel, tm
     where = subprocess.run([sys.executable, "-c", "import pedstate.cli as c; print(c.CONFIG_PATH)"], cwd=cwd,
                            env=env, capture_output=True, text=True, timeout=60)
     assert where.stdout.strip() == str(wheel / "pedstate" / "conf")
+
+
+def test_the_installed_package_trains_on_its_own_motion_library(wheel, tmp_path):
+    """motion=library from the unpacked wheel alone, from an empty directory: the library is the wheel's."""
+    others = [p for p in os.environ.get("PYTHONPATH", "").split(os.pathsep) if p and Path(p).resolve() != ROOT]
+    env = {**cli_env(tmp_path / "cache"), "PYTHONPATH": os.pathsep.join([str(wheel), *others])}
+    cwd = tmp_path / "empty"
+    cwd.mkdir()
+    proc = subprocess.run([sys.executable, "-m", "pedstate.train", *TINY, "data.num_videos=6", "motion=library",
+                           "test=false", "hydra.run.dir=run"], cwd=cwd, env=env, capture_output=True, text=True,
+                          timeout=300)
+    assert proc.returncode == 0, proc.stderr[-3000:]
+    assert (cwd / "run" / "metrics.json").is_file()
+    where = subprocess.run([sys.executable, "-c", "from pedstate.motion import Library; l = Library(); "
+                            "print(l.directory, l.digest)"], cwd=cwd, env=env, capture_output=True, text=True, timeout=60)
+    directory, digest = where.stdout.split()
+    assert Path(directory) == wheel / "pedstate" / "motion" / "library"
+    (params,) = (tmp_path / "cache" / "synthetic").glob("*/params.json")
+    assert json.loads(params.read_text())["motion_digest"] == digest
 
 
 def test_the_wheel_allows_the_same_run_config_targets_as_the_checkout(wheel, tmp_path):
