@@ -103,13 +103,15 @@ def _moved(node, moves: dict[str, str]):
 
     >>> _moved({"a": ["/old/run/checkpoints", "/old/runs"], "b": "/old/run"}, {"/old/run": "/new"})
     {'a': ['/new/checkpoints', '/old/runs'], 'b': '/new'}
+    >>> _moved({"c": "/old/run/cache/x"}, {"/old/run": "/new", "/old/run/cache": "/cache"})
+    {'c': '/cache/x'}
     """
     if isinstance(node, dict):
         return {k: _moved(v, moves) for k, v in node.items()}
     if isinstance(node, list):
         return [_moved(v, moves) for v in node]
     if isinstance(node, str):
-        for old, new in moves.items():
+        for old, new in sorted(moves.items(), key=lambda m: -len(m[0])):  # the deepest first: a cache in a run
             if node == old or node.startswith(old + "/"):
                 return new + node[len(old):]
     return node
