@@ -2,9 +2,10 @@
 configs, the resolvers they use, and one way to show a user's mistake.
 
 A mistake in the user's files, config or overrides (``InputError``, ``ValueError``, an OmegaConf
-or instantiation error, a diverged run) is one line on stderr, ``error: <file or key>: <problem>
-(fix: ...)``, and exit code 2; ``HYDRA_FULL_ERROR=1`` shows the traceback instead, and in a
-multirun the error goes on to Hydra, so that the sweep records the failed job and runs the rest.
+or instantiation error, a diverged run) and a full or failing disk are one line on stderr,
+``error: <file or key>: <problem> (fix: ...)``, and exit code 2; ``HYDRA_FULL_ERROR=1`` shows the
+traceback instead, and in a multirun the error goes on to Hydra, so that the sweep records the
+failed job and runs the rest.
 """
 
 from __future__ import annotations
@@ -18,6 +19,7 @@ from contextlib import contextmanager
 from omegaconf import OmegaConf
 
 from pedstate import locations
+from pedstate.atomic import disk_error
 from pedstate.errors import DivergedError, InputError
 
 log = logging.getLogger("pedstate")
@@ -82,25 +84,112 @@ def message(err: BaseException, config_name: str) -> str:
     return str(err)
 
 
+class Stopped(KeyboardInterrupt):
+    """SIGTERM, raised where a command stands (as Ctrl-C raises KeyboardInterrupt), so that its
+    clean-up runs: temporary files are removed, earlier outputs stay whole."""
+
+    def __init__(self, signum: int):
+        super().__init__(signum)
+        self.signum = signum
+
+
+@contextmanager
+def stoppable():
+    """Within it, SIGTERM raises ``Stopped`` in the main thread (by default it ends the process
+    on the spot, leaving temporary files); ``user_facing`` shows either signal as one line."""
+    import signal
+    import threading
+
+    if threading.current_thread() is not threading.main_thread():
+        yield
+        return
+
+    def stop(signum, frame):
+        raise Stopped(signum)
+
+    previous = signal.signal(signal.SIGTERM, stop)
+    try:
+        yield
+    finally:
+        signal.signal(signal.SIGTERM, previous)
+
+
 @contextmanager
 def user_facing(config_name: str, multirun: bool = False):
     """Run a command's body: a user error becomes one line and exit code 2 (see the module)."""
     try:
         yield
-    except user_errors() as err:
-        if multirun or os.environ.get("HYDRA_FULL_ERROR") == "1":
-            raise
-        line = message(err, config_name)
-        if logging.getLogger().handlers:  # a Hydra command's log file keeps it too
-            log.error("%s: %s", type(err).__name__, line)
-        print(f"error: {line}", file=sys.stderr)
-        sys.exit(EXIT_USER_ERROR)
     except BaseException as err:
+        # a full or failing disk is the user's to fix too, wherever it was met
+        shown = err if isinstance(err, user_errors()) else disk_error(err)
+        if shown is not None and not (multirun or os.environ.get("HYDRA_FULL_ERROR") == "1"):
+            line = message(shown, config_name)
+            if logging.getLogger().handlers:  # a Hydra command's log file keeps it too
+                try:
+                    log.error("%s: %s", type(shown).__name__, line)
+                except OSError:  # that log file's disk is full
+                    pass
+            print(f"error: {line}", file=sys.stderr)
+            sys.exit(EXIT_USER_ERROR)
+        if isinstance(err, KeyboardInterrupt) and not (multirun or os.environ.get("HYDRA_FULL_ERROR") == "1"):
+            import signal
+
+            signum = getattr(err, "signum", signal.SIGINT)  # Ctrl-C, or SIGTERM where ``stoppable``
+            print(f"error: stopped by {signal.Signals(signum).name}: outputs it had not finished were not written",
+                  file=sys.stderr)
+            sys.exit(128 + signum)
         # Lightning turns SIGTERM into a SystemExit that would exit 0: say "terminated" instead.
         lightning = lightning_exceptions()
         if lightning and isinstance(err, lightning.SIGTERMException):
             sys.exit(128 + 15)
         raise
+
+
+def hydra_error(err: Exception, config_name: str) -> str:
+    """One line for Hydra's own errors of the command line (an unknown group option or key, an
+    override it cannot parse), which Hydra would print over several lines with exit code 1.
+
+    >>> err = Exception("In 'train': Could not find 'model/nope'\\n\\nAvailable options in 'model':\\n\\tgru\\n"
+    ...                 "\\tlstm\\nConfig search path:\\n\\tprovider=main, path=file:///conf")
+    >>> hydra_error(err, "train")
+    "config: In 'train': Could not find 'model/nope' (fix: available options in 'model': gru, lstm)"
+    """
+    lines = [line.rstrip() for line in str(err).splitlines() if line.strip()]
+    lines = lines[:next((i for i, line in enumerate(lines) if line.startswith("Config search path")), len(lines))]
+    cause = err.__cause__
+    key = getattr(cause, "full_key", "") or "config"
+    problem = " ".join([lines[0] if lines else type(err).__name__, *([str(cause).splitlines()[0]] if cause else [])])
+    rest = [line.strip() for line in lines[1:]]
+    if rest and rest[0].startswith("Available options in"):
+        fix = f"{rest[0][0].lower()}{rest[0][1:]} {', '.join(rest[1:])}"
+    else:
+        fix = " ".join(rest) or f"see conf/{config_name}.yaml, or python -m pedstate.{config_name} --help"
+    return f"{key}: {problem} (fix: {fix})"
+
+
+def one_line_hydra_errors(config_name: str) -> None:
+    """Hydra's errors of the command line, met before the task runs, as ``user_facing`` shows a
+    user's mistake: one line, exit code 2 (``HYDRA_FULL_ERROR=1``: Hydra's traceback). Hydra has
+    no hook for them, so its reporter (``hydra._internal.utils.run_and_report``) is wrapped."""
+    from hydra._internal import utils as hydra_utils
+    from hydra.errors import ConfigCompositionException, OverrideParseException, SearchPathException
+
+    report = getattr(hydra_utils.run_and_report, "__wrapped__", hydra_utils.run_and_report)
+
+    @functools.wraps(report)
+    def run_and_report(func):
+        def reported():
+            try:
+                return func()
+            except (ConfigCompositionException, OverrideParseException, SearchPathException) as err:
+                if os.environ.get("HYDRA_FULL_ERROR") == "1":
+                    raise
+                print(f"error: {hydra_error(err, config_name)}", file=sys.stderr)
+                sys.exit(EXIT_USER_ERROR)
+
+        return report(reported)
+
+    hydra_utils.run_and_report = run_and_report
 
 
 def command(config_name: str):
@@ -116,6 +205,7 @@ def command(config_name: str):
     import hydra
 
     register_resolvers()
+    one_line_hydra_errors(config_name)
 
     def decorate(task):
         @hydra.main(version_base="1.3", config_path=CONFIG_PATH, config_name=config_name)

@@ -24,6 +24,8 @@ from pedstate.evaluation.protocol import after_training as evaluate_after_traini
 from pedstate.evaluation.protocol import score_features
 from pedstate.metrics.frame_metrics import defined
 from pedstate.model.checkpoint import load_checkpoint
+from pedstate.run_config import trusted_run_config
+from pedstate.training.checkpoint_io import AtomicCheckpointIO
 from pedstate.training.lifecycle import DIVERGED_LOSS, recorded
 from pedstate.training.module import MotionStateModule
 from pedstate.training.summary import run_summary
@@ -59,6 +61,23 @@ def check_optimizer(factory, net) -> None:
                          "optimizer.lr and optimizer.weight_decay must be numbers, lr > 0, weight_decay >= 0") from None
 
 
+def check_max_epochs(value, init_weights: bool = False) -> None:
+    """``trainer.max_epochs`` is a whole number >= 1: Lightning reads -1 as "for ever" and null as
+    1000, and a text or 1e9 would be its traceback mid-start. 0 only beside ``init_weights``: a
+    run that tests the weights it starts from.
+
+    >>> check_max_epochs(60), check_max_epochs(0, init_weights=True)
+    (None, None)
+    >>> check_max_epochs(-1)  # doctest: +ELLIPSIS
+    Traceback (most recent call last):
+    ...
+    pedstate.errors.InputError: config: trainer.max_epochs: must be a whole number >= 1, got -1 ...
+    """
+    if type(value) is not int or value < (0 if init_weights else 1):
+        raise InputError("config", "trainer.max_epochs", f"must be a whole number >= 1, got {value!r}",
+                         "e.g. trainer.max_epochs=60 (0 only with init_weights=: a run that tests those weights)")
+
+
 def quarantine(out: Path) -> Path | None:
     """Move a diverged run's checkpoints to ``checkpoints.diverged/``: none is left at the path
     that predict, export, evaluate or resume would be given."""
@@ -80,15 +99,22 @@ def resumed(cfg: DictConfig, overrides: list[str]) -> DictConfig:
     if not last.is_file():
         raise InputError(run, "resume", "no checkpoints/last.ckpt: the run stopped before its first checkpoint",
                          "start it again without resume")
-    base = OmegaConf.load(saved)
-    if "module" not in base or "_target_" not in base.get("loader", {}):
-        raise InputError(saved, "module", "written by an earlier pedstate, whose loader and module groups built "
-                         "no objects", "start the run again without resume")
     extra = [o.lstrip("+") for o in overrides if not o.startswith(("resume=", "hydra."))]
     groups = [o for o in extra if "." not in o.split("=", 1)[0]]
     if groups:
         raise InputError(run, "resume", f"cannot change config groups or top-level keys of a run: {groups}",
                          "resume with plain key=value overrides only, e.g. trainer.max_epochs=100")
+    # Someone else's run directory runs no code: only the targets of pedstate's own configs, or
+    # those the command line itself sets (key._target_=...).
+    # Moved or copied from elsewhere, it writes into its directory here and this machine's cache.
+    here = {"paths.output_dir": cfg.paths.output_dir, "paths.cache_dir": cfg.paths.cache_dir}
+    base = trusted_run_config(saved, vouched=frozenset(o.split("=", 1)[0] for o in extra), here=here,
+                              fix="a run directory's config.yaml may only build pedstate's own objects; if you trust "
+                              "this run, vouch for that key on the command line (+<key>=<its value>), or start a "
+                              "new run")
+    if "module" not in base or "_target_" not in base.get("loader", {}):
+        raise InputError(saved, "module", "written by an earlier pedstate, whose loader and module groups built "
+                         "no objects", "start the run again without resume")
     merged = OmegaConf.merge(base, OmegaConf.from_dotlist(extra))
     merged.resume, merged.ckpt_path = str(run), str(last)
     return merged
@@ -116,6 +142,7 @@ def train(cfg: DictConfig, overrides: list[str] = ()) -> float | None:
         cfg = resumed(cfg, list(overrides))
         log.info("resuming %s from %s", cfg.resume, cfg.ckpt_path)
     out = Path(cfg.paths.output_dir)
+    check_max_epochs(cfg.trainer.get("max_epochs"), init_weights=bool(cfg.get("init_weights")))
     L.seed_everything(cfg.seed, workers=True)
     if not cfg.get("resume"):
         (out / "config.yaml").write_text(OmegaConf.to_yaml(cfg, resolve=True))
@@ -131,7 +158,8 @@ def train(cfg: DictConfig, overrides: list[str] = ()) -> float | None:
         check_checkpoint(cfg.ckpt_path, module)
     loggers = list(instantiate(cfg.logger).values()) if cfg.get("logger") else []
     callbacks = list(instantiate(cfg.callbacks).values()) if cfg.get("callbacks") else []
-    trainer: L.Trainer = instantiate(cfg.trainer, logger=loggers, callbacks=callbacks)
+    # checkpoints whole or not at all under their names, on any disk (a full one is one message)
+    trainer: L.Trainer = instantiate(cfg.trainer, logger=loggers, callbacks=callbacks, plugins=[AtomicCheckpointIO()])
     log.info("run directory: %s", out)
     start_session(loggers, cfg, overrides)  # the HPARAMS session, open (and shown) while the run trains
     trainer.fit(module, datamodule=dm, ckpt_path=cfg.ckpt_path, weights_only=True)

@@ -181,3 +181,18 @@ def test_the_installed_package_trains_on_its_own_motion_library(wheel, tmp_path)
     assert Path(directory) == wheel / "pedstate" / "motion" / "library"
     (params,) = (tmp_path / "cache" / "synthetic").glob("*/params.json")
     assert json.loads(params.read_text())["motion_digest"] == digest
+
+
+def test_the_wheel_allows_the_same_run_config_targets_as_the_checkout(wheel, tmp_path):
+    """A run directory's config.yaml is checked against the targets of the shipped configs, which a
+    wheel has in pedstate/conf and pedstate/sweeps."""
+    from pedstate.run_config import allowed_targets
+
+    others = [p for p in os.environ.get("PYTHONPATH", "").split(os.pathsep) if p and Path(p).resolve() != ROOT]
+    env = {**cli_env(tmp_path), "PYTHONPATH": os.pathsep.join([str(wheel), *others])}
+    proc = subprocess.run([sys.executable, "-c", "import pedstate.run_config as r; print(r.__file__); "
+                           "print(*sorted(r.allowed_targets()))"], cwd=tmp_path, env=env, capture_output=True,
+                          text=True, timeout=60)
+    assert proc.returncode == 0, proc.stderr[-3000:]
+    where, targets = proc.stdout.splitlines()
+    assert where.startswith(str(wheel)) and targets.split() == sorted(allowed_targets())
