@@ -29,7 +29,7 @@ import numpy as np
 from pedstate.synthetic import filmed, scene, writer
 
 log = logging.getLogger(__name__)
-GENERATOR_VERSION = "11"  # bump whenever the output changes: it is part of the cache key
+GENERATOR_VERSION = "12"  # bump whenever the output changes: it is part of the cache key
 NUM_VIDEOS = 960  # the embedded default (conf/data/default.yaml, tested equal)
 DEFAULTS = {
     "fps": 30.0,

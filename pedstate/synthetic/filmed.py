@@ -12,7 +12,9 @@ What a library pedestrian keeps from its recording is the motion alone:
   wide, as people stand) and, for walkers, is the recording's own step width scaled with the leg,
   not the sum of a drawn hip width and the source's leg directions.
 - **Mirrored** left for right half of the time, played at 0.92-1.08 of the recorded tempo
-  (``TEMPO``), turned to the scene's heading (walkers walk along it; standers face it +- 35 deg,
+  (``TEMPO``), walkers down to 0.72 (``SLOWEST``: a stroll's cadence, ~80 steps a minute from a
+  recorded walk's ~110; the library's walkers walk at their comfortable speeds, and many in the
+  street walk slower), turned to the scene's heading (walkers walk along it; standers face it +- 35 deg,
   as the procedural standers).
 Segments come from runs of one label (``Library.runs``): unlabelled frames (between the standing
 and walking speeds, steps about, bending, glitches) are never filmed, so every frame has a label.
@@ -32,6 +34,7 @@ from pedstate.synthetic.skeleton import Body, contact_height
 MIRROR = np.array([0, 2, 1, 4, 3, 6, 5, 8, 7, 10, 9, 12, 11, 14, 13, 16, 15, 18, 17])
 MIN_FRAMES = 15  # the shortest track the scene keeps
 TEMPO = 0.08  # recordings play at 0.92-1.08 of their speed: cadence and speed vary as between walks
+SLOWEST = 0.72  # walkers may play slower still, down to this: strolling
 
 
 def retime(points: np.ndarray, t: np.ndarray) -> np.ndarray:
@@ -158,7 +161,7 @@ def simulate_library_person(rng: np.random.Generator, L: int, fps: float, body: 
     if pick is None:
         return None
     r, a, b = pick
-    rate = rng.uniform(1 - TEMPO, 1 + TEMPO)  # played a little faster or slower
+    rate = rng.uniform(SLOWEST if walking else 1 - TEMPO, 1 + TEMPO)  # played faster or slower
     T = min(L, int((b - a - 1) / rate) + 1)
     span = (T - 1) * rate
     t = rng.uniform(a, b - 1 - span) + rate * np.arange(T) if b - 1 - span > a else a + rate * np.arange(T)

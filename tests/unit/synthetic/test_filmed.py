@@ -67,7 +67,7 @@ def test_library_motion_is_in_the_generated_data_with_labels(tmp_path):
     assert all(len(np.unique(t.labels[t.labels >= 0])) <= 1 for t in tracks)  # one state per library track
     longest = max(b - a for _, a, b, label in filmed.library(None).runs if label == 1)  # walks: 2.5-5 s
     walks = [len(t.labels) for t in tracks if (t.labels == 1).any()]
-    assert walks and max(walks) <= longest / (1 - filmed.TEMPO) + 1  # as long as a recorded walk at most
+    assert walks and max(walks) <= longest / filmed.SLOWEST + 1  # as long as a recorded walk at most
 
 
 def test_the_procedural_default_keeps_its_key_and_the_share_is_in_it():
