@@ -7,6 +7,7 @@ defaults:
   - paths: default
   # null: the data of the checkpoint's training run (<run dir>/config.yaml); or data=default|jaad.
   - data: null
+  - motion: mixed  # with data=default: how its pedestrians move, as in training (conf/train.yaml)
   - hydra: default
 
 task_name: evaluate

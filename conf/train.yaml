@@ -3,7 +3,7 @@ defaults:
   - _self_
   - paths: default
   - data: default
-  - motion: procedural  # how generated pedestrians move: procedural | library | mixed
+  - motion: mixed  # how generated pedestrians move: procedural | library | mixed (4 in 5 recorded)
   - loader: default
   - augment: none
   - features: all

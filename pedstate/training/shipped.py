@@ -21,7 +21,8 @@ from pedstate.locations import PRETRAINED_FILES
 
 # The default run, with the scale group (approach and retreat show where the legs move mostly in
 # depth: better on real people than the paper's four alone in 5 of 6 runs, within 0.01 on the
-# generated test) and averaged weights (steadier calls head-on); docs/synthetic.md.
+# generated test) and averaged weights (steadier calls head-on), on the default data, whose
+# pedestrians move four in five as recorded people do (motion=mixed); docs/synthetic.md.
 RECIPE = ("features=pose_scale", "callbacks=averaged")
 
 

@@ -9,7 +9,7 @@ import pytest
 from tests.helpers.cli import TINY, run_cli
 
 
-@pytest.mark.parametrize("motion,fraction", [("library", 1.0), ("mixed", 0.5)])
+@pytest.mark.parametrize("motion,fraction", [("library", 1.0), ("mixed", 0.8)])
 def test_a_tiny_run_trains_on_library_motion(tmp_path, motion, fraction):
     run = tmp_path / "run"
     run_cli("pedstate.train", *TINY, "data.num_videos=8", f"motion={motion}", f"hydra.run.dir={run}",
