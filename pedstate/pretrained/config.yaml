@@ -9,13 +9,18 @@ plots: true
 paths:
   root_dir: /work/main
   output_dir: <run>
-  cache_dir: /work/cache
+  cache_dir: /root/.cache/pedstate
 data:
   _target_: pedstate.data.SyntheticSource
-  cache_dir: /work/cache
+  cache_dir: /root/.cache/pedstate
   num_videos: 960
   seed: 0
   subsets: null
+  library_fraction: 0.8
+  motion_library: null
+motion:
+  library_fraction: 0.8
+  library: null
 loader:
   _target_: pedstate.data.PoseDataModule
   _partial_: true
@@ -27,7 +32,9 @@ loader:
   balance: subsample
   num_workers: 0
   feature_cache: false
-  feature_cache_dir: /work/cache/features
+  feature_cache_dir: /root/.cache/pedstate/features
+  windows_from_start: false
+  body_shape: null
 features:
   _target_: pedstate.features.FeatureConfig
   groups:
@@ -88,7 +95,7 @@ trainer:
   log_every_n_steps: 5
   check_val_every_n_epoch: 1
   deterministic: false
-  enable_progress_bar: true
+  enable_progress_bar: false
 logger:
   tensorboard:
     _target_: pedstate.training.tensorboard.TensorBoardLogger

@@ -9,8 +9,11 @@ from pathlib import Path
 
 ROOT = Path(__file__).resolve().parents[2]
 # Tiny runs: few videos, short epochs, no progress bar noise, no end-of-run figures (a few
-# seconds each; the tests that check figures turn them back on with plots=true).
-TINY = ["data.num_videos=10", "trainer.max_epochs=2", "trainer.enable_progress_bar=false", "plots=false"]
+# seconds each; the tests that check figures turn them back on with plots=true). Procedural
+# motion: in 10 videos the library's short walks can leave a split with one class only
+# (tests/integration/test_motion_training.py trains on the library).
+TINY = ["data.num_videos=10", "motion=procedural", "trainer.max_epochs=2", "trainer.enable_progress_bar=false",
+        "plots=false"]
 
 
 def cli_env(cache: Path) -> dict:
