@@ -200,11 +200,17 @@ def group_scores(labels: dict[Key, int], predicted: dict[Key, float], pattern: r
     p = np.array([predicted.get(k, 0.5) for k in keys], np.float64)
     rows = {OVERALL: scored_against(p, y, have, threshold)}
     if pattern is not None:
-        by_group = defaultdict(list)
-        for i, (clip, _, _) in enumerate(keys):
-            by_group[group_of(pattern, clip)].append(i)
-        rows |= {name: scored_against(p[idx], y[idx], have[idx], threshold) for name, idx in sorted(by_group.items())}
+        rows |= {name: scored_against(p[idx], y[idx], have[idx], threshold)
+                 for name, idx in group_indices(pattern, keys).items()}
     return rows
+
+
+def group_indices(pattern: re.Pattern, keys: list[Key]) -> dict[str, list[int]]:
+    """{group: positions in ``keys`` of its labelled frames}, groups sorted by name."""
+    by_group = defaultdict(list)
+    for i, (clip, _, _) in enumerate(keys):
+        by_group[group_of(pattern, clip)].append(i)
+    return dict(sorted(by_group.items()))
 
 
 def perturbed_scores(cfg: DictConfig, clips, labels: dict[Key, int], pattern: re.Pattern | None,
@@ -311,13 +317,10 @@ def evaluate_files(cfg: DictConfig) -> float:
         log.warning("skipped label rows: %s (strict=true makes them errors)", label_skips)
         result["skipped_labels"] = label_skips
     if pattern is not None:
-        by_group = defaultdict(list)
-        for i, (clip, _, _) in enumerate(keys):
-            by_group[group_of(pattern, clip)].append(i)
         result["groups"] = {"pattern": cfg.group_by, "rows": {
             name: {"metrics": scored_against(p[idx], y[idx], have[idx], cfg.threshold),
                    "coverage": coverage(y[idx], have[idx]), "clips": len({keys[i][0] for i in idx})}
-            for name, idx in sorted(by_group.items())}}
+            for name, idx in group_indices(pattern, keys).items()}}
     if cfg.get("perturb"):
         result["robustness"] = perturbed_scores(cfg, clips, labels, pattern, predicted)
     _report(cfg, out, preds, result)
