@@ -23,6 +23,10 @@ hysteresis: null  # e.g. {enter: 0.7, leave: 0.3}
 plots: true
 # How many tracks the timeline figure shows (tracks with a walk/stand change first).
 timelines: 6
+# The clips with the most frames wrong, drawn as `python -m pedstate.view` draws them: contact
+# sheets worst_clips/<rank>_<clip>.png in the run directory and TensorBoard images worst_clips/...
+worst_clips: 3   # how many; 0: none
+worst_clips_video: null  # also the whole clip: mp4 (needs the `view` extra) | gif | null: sheets only
 
 # --- labelled pose files (pedstate.evaluation.labelled) ---------------------------------------
 # input: pose files as predict reads them (an AlphaPose/COCO JSON, a directory of them, OpenPose

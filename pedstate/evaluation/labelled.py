@@ -34,6 +34,8 @@ from pedstate.metrics.track_metrics import TrackPrediction
 from pedstate.online.hysteresis import Hysteresis
 from pedstate.tracks.detections import MAX_FRAME
 from pedstate.tracks.track import LABELS
+from pedstate.view.track import TrackView
+from pedstate.view.worst import evaluation_worst
 
 log = logging.getLogger(__name__)
 LABEL_COLUMNS = ("clip", "track", "frame", "action")
@@ -283,11 +285,12 @@ def evaluate_files(cfg: DictConfig) -> float:
         raise InputError(cfg.labels, "clip", f"{len(unknown)} labelled clip(s) not in input {cfg.input}: "
                          f"{', '.join(unknown[:10])}{' ...' if len(unknown) > 10 else ''}",
                          "pass an input that holds them, or remove their rows")
-    preds, rows, predicted = [], [], {}
+    preds, rows, predicted, views = [], [], {}, defaultdict(list)
     for clip, tracks, probs, states in predicted_clips(cfg, clips):
         for t, p, walking in zip(tracks, probs, states):
             keys = [(clip, t.track_id, int(f)) for f in t.frames]
             y = np.array([labels.get(k, -1) for k in keys], np.int64)
+            views[clip].append(TrackView(t.track_id, t.frames, t.keypoints, p.astype(np.float64), walking, y))
             preds.append(TrackPrediction(f"{clip}/{t.track_id}", t.frames, p.astype(np.float64), y, t.heights, None))
             predicted.update(zip(keys, p.astype(np.float64)))
             rows += [[clip, t.track_id, int(f), f"{q:.6f}", "walking" if w else "standing"]
@@ -323,6 +326,7 @@ def evaluate_files(cfg: DictConfig) -> float:
             for name, idx in group_indices(pattern, keys).items()}}
     if cfg.get("perturb"):
         result["robustness"] = perturbed_scores(cfg, clips, labels, pattern, predicted)
+    result["worst_clips"] = evaluation_worst(cfg, out, views)
     _report(cfg, out, preds, result)
     m = result["metrics"]
     return float(m.get("balanced_accuracy", float("nan")))

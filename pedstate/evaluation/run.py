@@ -19,6 +19,7 @@ from pedstate.model.checkpoint import load_checkpoint
 from pedstate.online.hysteresis import Hysteresis
 from pedstate.prediction.batch import predict_tracks
 from pedstate.run_config import trusted_run_config
+from pedstate.view.worst import evaluation_worst
 
 log = logging.getLogger(__name__)
 
@@ -68,6 +69,7 @@ def evaluate_checkpoint(cfg: DictConfig) -> float:
     with tensorboard_writer(out, cfg) as writer:  # the training run's test group and figures, for this subset
         result = evaluate(preds, out, hp.get("majority_class", 1), cfg.threshold, cfg.plots, writers=[writer],
                           timelines=cfg.timelines, hysteresis=hysteresis, prefix=cfg.subset)
+        result["worst_clips"] = evaluation_worst(cfg, out, track_views(tracks, preds, cfg.threshold), writer)
     metrics = {"checkpoint": str(Path(cfg.ckpt_path).resolve()), "subset": cfg.subset,
                "data": OmegaConf.to_container(data, resolve=True), "features": asdict(features), **result}
     with replacing(out / "metrics.json") as (tmp,):  # whole or absent, never half a file
@@ -101,6 +103,19 @@ def tensorboard_writer(out: Path, cfg: DictConfig):
         yield writer
     finally:
         writer.close()
+
+
+def track_views(tracks, preds, threshold: float) -> dict:
+    """{video: the viewer's tracks} of batch predictions (state: p_walking at the threshold)."""
+    from collections import defaultdict
+
+    from pedstate.view.track import TrackView
+
+    views = defaultdict(list)
+    for t, pr in zip(tracks, preds):
+        views[t.video].append(TrackView(t.track_id, t.frames, t.keypoints, pr.p_walking,
+                                        pr.p_walking >= threshold, t.labels))
+    return views
 
 
 def _fmt(m: dict, key: str) -> str:

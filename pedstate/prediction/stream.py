@@ -110,7 +110,6 @@ def stream_clip(estimator, tracks) -> tuple[list[np.ndarray], list[np.ndarray]]:
 
 def predict_files(cfg: DictConfig) -> int:
     """Write ``cfg.output`` (HEADER's columns) for every clip under ``cfg.input``; returns the rows written."""
-    from pedstate.online import OnlineEstimator
     from pedstate.tracks.formats import READERS
 
     if cfg.format not in ("auto", *READERS):
@@ -122,10 +121,7 @@ def predict_files(cfg: DictConfig) -> int:
     clips = find_clips(Path(cfg.input), cfg.format)  # before the model: a wrong path fails at once
     out = Path(cfg.output)
     check_output(out, Path(cfg.input), clips)
-    if cfg.ckpt_path:
-        est = OnlineEstimator.from_checkpoint(cfg.ckpt_path, cfg.backend, cfg.max_age, cfg.image_width, hysteresis)
-    else:
-        est = OnlineEstimator.from_pretrained(cfg.backend, cfg.max_age, cfg.image_width, hysteresis)
+    est = estimator(cfg, hysteresis)
     n_rows = 0
     # Rows go to a temporary file renamed onto output only when every clip is done: an error
     # leaves an existing output as it was, never a partial or emptied one.
@@ -148,6 +144,16 @@ def predict_files(cfg: DictConfig) -> int:
                      sum(len(t) for t in tracks), f"; skipped {skips}" if skips else "")
     log.info("wrote %d rows to %s", n_rows, out)
     return n_rows
+
+
+def estimator(cfg: DictConfig, hysteresis=None):
+    """predict's estimator: ``cfg.ckpt_path`` (a checkpoint or an export), else the shipped model."""
+    from pedstate.online import OnlineEstimator
+
+    hysteresis = hysteresis or states(cfg)
+    if cfg.ckpt_path:
+        return OnlineEstimator.from_checkpoint(cfg.ckpt_path, cfg.backend, cfg.max_age, cfg.image_width, hysteresis)
+    return OnlineEstimator.from_pretrained(cfg.backend, cfg.max_age, cfg.image_width, hysteresis)
 
 
 def states(cfg: DictConfig):
