@@ -25,7 +25,7 @@ plots: true
 timelines: 6
 # The clips with the most frames wrong, drawn as `python -m pedstate.view` draws them: contact
 # sheets worst_clips/<rank>_<clip>.png in the run directory and TensorBoard images worst_clips/...
-worst_clips: 3   # how many; 0: none
+worst_clips: 3   # how many (with plots: true); 0: none
 worst_clips_video: null  # also the whole clip: mp4 (needs the `view` extra) | gif | null: sheets only
 
 # --- labelled pose files (pedstate.evaluation.labelled) ---------------------------------------

@@ -81,7 +81,7 @@ def evaluation_worst(cfg, out_dir: Path, clips: dict[str, list[TrackView]], writ
     ``image_width``), into its run directory and TensorBoard (``writer``, else its own into
     ``<out_dir>/tensorboard``)."""
     n = int(cfg.get("worst_clips") or 0)
-    if n <= 0:
+    if n <= 0 or not cfg.get("plots", True):  # figures, so plots=false turns them off too
         return []
     canvas = (int(cfg.image_width), int(round(cfg.image_width * 9 / 16)))  # the 16:9 of dashcams and JAAD
     if writer is not None:
