@@ -10,8 +10,9 @@ predictions: null   # predict's CSV (clip,track,frame,p_walking,state); null: pr
 ckpt_path: null     # with predictions null: a checkpoint or export to predict with; null: the shipped model
 labels: null        # a clip,track,frame,action CSV (as evaluate's labels=): drawn under each track's lane
 video: null         # the clip's video file (pose frame f is its frame f, 0 the first); null: a blank canvas
-output: view.mp4    # .mp4 (H.264, needs the `view` extra) | .gif (Pillow) | null: no video
-sheet: auto         # the contact sheet PNG; auto: output with the suffix .png (view.png without output); null: none
+output: view.mp4    # .mp4 (H.264, needs the `view` extra) | .gif (Pillow) | .png (one frame: still) | null: none
+still: null         # with output=<name>.png: the frame drawn; null: the middle of the clip
+sheet: auto         # the contact sheet PNG; auto: <output's stem>_sheet.png (view_sheet.png without output); null: none
 sheet_tiles: 6      # frames on the sheet, spread evenly over the clip
 width: 960          # pixels across the scene
 crop: true          # true: the part of the frame the clip's people use (widened to the frame's aspect); false: all

@@ -5,4 +5,4 @@ Each suite is a module here with ``run(quick: bool) -> list[dict]``; a row holds
 Timings are medians of repeated runs on the threads the suite states.
 """
 
-SUITES = ("features", "training", "data", "online", "startup")
+SUITES = ("features", "training", "data", "online", "startup", "view")

@@ -55,7 +55,7 @@ def view(cfg: DictConfig) -> list[Path]:
              for k, (t, p, w) in enumerate(zip(tracks, probs, walking))]
     log.info("%s (%s): %d tracks (%s), %d frames", clip, fmt, len(tracks), how, sum(len(t) for t in tracks))
     written = write_clip(views, clip, output, sheet, canvas, int(cfg.width), float(cfg.fps), bool(cfg.crop), source,
-                         frame_range(cfg), int(cfg.sheet_tiles))
+                         frame_range(cfg), int(cfg.sheet_tiles), still=cfg.get("still"))
     log.info("wrote %s", ", ".join(map(str, written)))
     return written
 
@@ -65,11 +65,14 @@ def outputs(cfg: DictConfig) -> tuple[Path | None, Path | None]:
     output = Path(cfg.output) if cfg.get("output") else None
     sheet = cfg.get("sheet")
     if sheet == "auto":
-        sheet = output.with_suffix(".png") if output else Path("view.png")
+        sheet = output.with_name(f"{output.stem}_sheet.png") if output else Path("view_sheet.png")
     sheet = Path(sheet) if sheet else None
     if output is None and sheet is None:
         raise InputError("config", "output", "nothing to write: output and sheet are both null",
                          "pass output=<name>.mp4 or <name>.gif, or sheet=<name>.png")
+    if output is not None and output.suffix.lower() not in (".mp4", ".gif", ".png"):
+        raise InputError(output, "output", f"unknown video format {output.suffix!r}",
+                         "name it <name>.mp4, <name>.gif or <name>.png (one frame)")
     if sheet is not None and sheet.suffix.lower() != ".png":
         raise InputError(sheet, "sheet", "the contact sheet is a PNG", "pass sheet=<name>.png")
     return output, sheet

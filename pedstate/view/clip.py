@@ -40,9 +40,9 @@ def sheet_frames(frame_range: tuple[int, int], tiles: int) -> list[int]:
 def write_clip(tracks: list[TrackView], title: str, video: Path | None = None, sheet: Path | None = None,
                canvas: tuple[int, int] = (1920, 1080), width: int = 960, fps: float = 30.0, crop: bool = True,
                source: Path | None = None, frame_range: tuple[int, int] | None = None, tiles: int = 6,
-               columns: int = 3) -> list[Path]:
-    """Write the clip's ``video`` (every frame of ``frame_range``) and contact ``sheet`` (``tiles``
-    frames); over the frames of the video file ``source`` where given (frame f of the poses is
+               columns: int = 3, still: int | None = None) -> list[Path]:
+    """Write the clip's ``video`` (every frame of ``frame_range``; a .png: the frame ``still``, else
+    the middle one) and contact ``sheet`` (``tiles`` frames); over the frames of the video file ``source`` where given (frame f of the poses is
     its frame f, 0 the first), on a blank ``canvas`` otherwise. Returns the paths written."""
     from pedstate.atomic import replacing
     from pedstate.view import video as vio
@@ -50,7 +50,16 @@ def write_clip(tracks: list[TrackView], title: str, video: Path | None = None, s
     renderer = ClipRenderer(tracks, canvas, width, crop, title, frame_range)
     f0, f1 = renderer.frame_range
     written = []
-    if video is not None:
+    if video is not None and Path(video).suffix.lower() == ".png":  # one frame
+        from PIL import Image
+
+        f = (f0 + f1) // 2 if still is None else int(still)
+        image = next(vio.frames_at(source, [f])) if source else None
+        with replacing(Path(video)) as (tmp,):
+            Image.fromarray(renderer.frame(f, image)).save(tmp, format="PNG", optimize=True)
+        log.info("%s: frame %d", video, f)
+        written.append(Path(video))
+    elif video is not None:
         start = time.perf_counter()
         frames = list(range(f0, f1 + 1))
         images = vio.frames_at(source, frames) if source else iter([None] * len(frames))

@@ -196,7 +196,7 @@ def timeline(tracks: list[TrackView], width: int, frame_range: tuple[int, int],
         width - LANE_MARGIN - 8)
     for k, t in enumerate(tracks):
         top = 2 + k * lane
-        plot_top, plot_bottom = top + 2, top + lane - strip - 3
+        plot_top, plot_bottom = top + 3, top + lane - strip - 3
         draw.rectangle((LANE_MARGIN, plot_top, width - 8, plot_bottom), fill=(36, 36, 36))  # p from 0 to 1
         draw.text((4, top + lane / 2), f"id {t.track_id}", fill=TEXT_RGB, font=fnt, anchor="lm")
         draw.line([(LANE_MARGIN, (plot_top + plot_bottom) / 2), (width - 8, (plot_top + plot_bottom) / 2)],

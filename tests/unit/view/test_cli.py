@@ -47,7 +47,9 @@ def test_sheet_from_predict_csv_equals_the_sheet_predicted_here_and_has_each_sta
     a, b = tmp_path / "a.png", tmp_path / "b.png"
     assert view(config(input=str(poses), predictions=str(preds), labels=str(labels), output=None, sheet=str(a),
                        crop=False)) == [a]
-    view(config(input=str(poses), ckpt_path=str(ckpt), labels=str(labels), output=None, sheet=str(b), crop=False))
+    still = tmp_path / "still.png"
+    assert view(config(input=str(poses), ckpt_path=str(ckpt), labels=str(labels), output=str(still), still=20,
+                       sheet=str(b), crop=False)) == [still, b]
     img = np.asarray(Image.open(a).convert("RGB"))
     assert np.array_equal(img, np.asarray(Image.open(b).convert("RGB")))  # the same predictions as predict's
     _, rows = read_csv(preds)
@@ -57,6 +59,9 @@ def test_sheet_from_predict_csv_equals_the_sheet_predicted_here_and_has_each_sta
     x, y = tiles.to_pixels(track.keypoints[0, 11, :2])
     expected = WALKING_RGB if state[("3", 0)] == "walking" else STANDING_RGB
     assert tuple(int(v) for v in img[22 + y, x]) == expected  # the first tile is frame 0, under the header
+    frame = np.asarray(Image.open(still).convert("RGB"))
+    x, y = ClipRenderer([], (1920, 1080), 960, crop=False).to_pixels(track.keypoints[20, 11, :2])
+    assert tuple(int(v) for v in frame[y, x]) == (WALKING_RGB if state[("3", 20)] == "walking" else STANDING_RGB)
 
 
 def test_mistakes_name_the_file_and_entry(clip, tmp_path):
