@@ -23,6 +23,7 @@ LAYERS = [
     "metrics",      # every score
     "online",       # the streaming estimator and its export
     "prediction",   # causal predictions of files and of sequences
+    "view",         # clips drawn: skeletons by state, p_walking timelines, video in and out
     "evaluation",   # the evaluation protocol, plots, TensorBoard figures
     "training",     # LightningModule, callbacks, the run and its life cycle
     "reporting",    # sweeps read back, the report

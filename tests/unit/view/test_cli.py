@@ -13,7 +13,7 @@ from PIL import Image
 
 from pedstate.errors import InputError
 from pedstate.prediction.stream import predict_files
-from pedstate.view.cli import view
+from pedstate.view.__main__ import view
 from pedstate.view.render import STANDING_RGB, WALKING_RGB, ClipRenderer
 from tests.helpers.checkpoints import CONFIGS, save_checkpoint
 from tests.helpers.files import config as predict_config
