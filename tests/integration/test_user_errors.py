@@ -15,6 +15,7 @@ MISTAKES = {  # command -> (its arguments with one mistake, what the message mus
     "pedstate.evaluate": (["ckpt_path={tmp}/missing.ckpt", RUN], "missing.ckpt"),
     "pedstate.predict": (["input={tmp}/no_poses", "output={tmp}/preds.csv", RUN], "no_poses: input: not found"),
     "pedstate.export": (["ckpt_path={tmp}/missing.ckpt", "output={tmp}/model.onnx", RUN], "missing.ckpt"),
+    "pedstate.view": (["input={tmp}/no_poses", "output={tmp}/view.mp4", RUN], "no_poses: input: not found"),
     "pedstate.report": (["{tmp}/no_sweep"], "no_sweep: sweep_dir: no such directory"),
 }
 

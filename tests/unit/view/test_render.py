@@ -135,3 +135,14 @@ def test_video_past_its_end_gives_blank_frames_and_bad_files_are_named(tmp_path)
     with pytest.raises(InputError, match="output: unknown video format '.avi'"):
         with vio.writer(tmp_path / "x.avi", (64, 48)):
             pass
+
+
+def test_video_without_the_view_extra_is_an_error_naming_it(clip, tmp_path, monkeypatch):
+    import sys
+
+    monkeypatch.setitem(sys.modules, "imageio_ffmpeg", None)  # as if not installed
+    with pytest.raises(InputError, match=r"out.mp4: output: .*imageio-ffmpeg.*pip install 'pedstate\[view\]'"):
+        write_clip(clip, "test", tmp_path / "out.mp4", None)
+    with pytest.raises(InputError, match=r"in.mp4: video: .*pip install 'pedstate\[view\]'"):
+        vio.video_size(tmp_path / "in.mp4")
+    assert write_clip(clip, "test", tmp_path / "out.gif", None, width=240) == [tmp_path / "out.gif"]  # Pillow only
