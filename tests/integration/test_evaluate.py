@@ -39,6 +39,9 @@ def test_evaluate_cli_reproduces_the_training_test(trained):
     assert {Path(p).name for p in ev["plots"]} == {"confusion_matrix.png", "pr_curve.png", "reliability.png",
                                                     "timelines.png", "slices.png"}
     assert all(Path(p).stat().st_size > 10_000 for p in ev["plots"])
+    worst = ev["worst_clips"]  # worst_clips=3 by default: contact sheets of the test videos most often wrong
+    assert 1 <= len(worst) <= 3 and all(Path(w["files"][0]).is_file() for w in worst)
+    assert [w["error"] for w in worst] == sorted((w["error"] for w in worst), reverse=True)
     assert "balanced accuracy" in proc.stderr + proc.stdout
 
 
