@@ -22,7 +22,7 @@ from pedstate.cli import command, stoppable
 from pedstate.errors import InputError
 from pedstate.view.track import TrackView
 
-log = logging.getLogger(__name__)
+log = logging.getLogger("pedstate.view")  # not "__main__" when run with -m
 
 
 def view(cfg: DictConfig) -> list[Path]:

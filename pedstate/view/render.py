@@ -57,9 +57,11 @@ def crop_region(tracks: list[TrackView], canvas: tuple[int, int], pad: float = 0
     w = max(w, h * W / H)
     h = w * H / W  # the canvas's aspect
     cx, cy = (x0 + x1) / 2, (y0 + y1) / 2
-    if w > W:  # joints beyond the canvas: centred on them
-        return cx - w / 2, cy - h / 2, cx + w / 2, cy + h / 2
-    left, top = float(np.clip(cx - w / 2, 0, W - w)), float(np.clip(cy - h / 2, 0, H - h))
+    # inside the canvas where it fits, beyond it only as far as the joints go
+    lo_x, hi_x = min(0.0, cx - w / 2), max(float(W), x1 + (w - (x1 - x0)) / 2)
+    lo_y, hi_y = min(0.0, cy - h / 2), max(float(H), y1 + (h - (y1 - y0)) / 2)
+    left = float(np.clip(cx - w / 2, lo_x, max(hi_x - w, lo_x)))
+    top = float(np.clip(cy - h / 2, lo_y, max(hi_y - h, lo_y)))
     return left, top, left + w, top + h
 
 
@@ -69,10 +71,12 @@ class ClipRenderer:
 
     def __init__(self, tracks: list[TrackView], canvas: tuple[int, int] = (1920, 1080), width: int = 960,
                  crop: bool = True, title: str = "", frame_range: tuple[int, int] | None = None,
-                 lane_height: int | None = None):
+                 lane_height: int | None = None, region: tuple[float, ...] | None = None):
         self.tracks = sorted(tracks, key=lambda t: (int(t.frames[0]) if len(t.frames) else 0, t.track_id))
         self.canvas, self.title = canvas, title
-        self.region = crop_region(self.tracks, canvas) if crop else (0.0, 0.0, float(canvas[0]), float(canvas[1]))
+        if region is None:
+            region = crop_region(self.tracks, canvas) if crop else (0.0, 0.0, float(canvas[0]), float(canvas[1]))
+        self.region = tuple(float(v) for v in region)
         x0, y0, x1, y1 = self.region
         self.scale = width / (x1 - x0)
         self.size = (even(width), even((y1 - y0) * self.scale))  # even: H.264 wants both even
@@ -92,7 +96,12 @@ class ClipRenderer:
         if image is None:
             return Image.new("RGB", self.size, CANVAS_RGB)
         x0, y0, x1, y1 = self.region
-        return Image.fromarray(image).resize(self.size, Image.BILINEAR, box=(x0, y0, x1, y1))
+        frame = Image.fromarray(image)
+        if x0 < 0 or y0 < 0 or x1 > frame.width or y1 > frame.height:  # beyond the image: black there
+            frame = frame.crop((int(np.floor(x0)), int(np.floor(y0)), int(np.ceil(x1)), int(np.ceil(y1))))
+            x0, y0, x1, y1 = x0 - np.floor(x0), y0 - np.floor(y0), x1 - np.floor(self.region[0]), \
+                y1 - np.floor(self.region[1])
+        return frame.resize(self.size, Image.BILINEAR, box=(x0, y0, x1, y1))
 
     def scene(self, frame: int, image: np.ndarray | None = None) -> Image.Image:
         """The scene at ``frame``: skeletons, ids and p_walking, the frame number."""
@@ -139,9 +148,8 @@ class ClipRenderer:
         """A contact sheet: the scene at each of ``frames`` in a grid, the whole timeline below with
         a mark at each tile's frame."""
         tile_width = tile_width or self.size[0] // 2
-        tiles = ClipRenderer(self.tracks, self.canvas, tile_width, False, self.title, self.frame_range)
-        tiles.region, tiles.scale = self.region, tile_width / (self.region[2] - self.region[0])
-        tiles.size = (even(tile_width), even((self.region[3] - self.region[1]) * tiles.scale))
+        tiles = ClipRenderer(self.tracks, self.canvas, tile_width, title=self.title, frame_range=self.frame_range,
+                             region=self.region)
         tiles.legend = False
         images = images or [None] * len(frames)
         rows = -(-len(frames) // columns)

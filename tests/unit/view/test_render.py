@@ -146,3 +146,15 @@ def test_video_without_the_view_extra_is_an_error_naming_it(clip, tmp_path, monk
     with pytest.raises(InputError, match=r"in.mp4: video: .*pip install 'pedstate\[view\]'"):
         vio.video_size(tmp_path / "in.mp4")
     assert write_clip(clip, "test", tmp_path / "out.gif", None, width=240) == [tmp_path / "out.gif"]  # Pillow only
+
+
+def test_people_beyond_the_video_frame_are_drawn_over_black_there(tmp_path):
+    track = make_track(5, True, seed=1, offset=(1850.0, 300.0))  # the right arm and more beyond x = 1920
+    view = view_of(track, np.full(5, 0.9))
+    r = ClipRenderer([view], canvas=(1920, 1080), width=480, crop=True)
+    assert r.region[2] > 1920
+    grey = np.full((1080, 1920, 3), 200, np.uint8)
+    img = r.frame(2, grey)
+    assert rgb(img, r.to_pixels(track.keypoints[2, L_HIP, :2])) == WALKING_RGB
+    assert rgb(img, (r.size[0] - 2, r.size[1] - 2)) == (0, 0, 0)  # past the video's right edge
+    assert rgb(img, r.to_pixels(np.array([1800.0, r.region[3] - 5]))) == (200, 200, 200)  # inside: the video
