@@ -115,7 +115,8 @@ def from_csv(path: Path, clip: str, tracks, threshold: float) -> tuple[list[np.n
     from pedstate.evaluation.labelled import track_name
 
     if not path.is_file():
-        raise InputError(path, "predictions", "not found", "pass predictions=<predict's CSV>, or leave it out to predict")
+        raise InputError(path, "predictions", "not found",
+                         "pass predictions=<predict's CSV>, or leave it out to predict")
     rows: dict[tuple[str, int], tuple[float, bool]] = {}
     with open(path, newline="", encoding="utf-8-sig") as f:
         reader = csv.DictReader(f)

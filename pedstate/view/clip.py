@@ -5,7 +5,8 @@ Used by ``python -m pedstate.view`` and by ``python -m pedstate.evaluate worst_c
 Example:
     >>> import tempfile, numpy as np
     >>> from pedstate.view.track import TrackView
-    >>> kp = np.full((5, 17, 3), 0.9, np.float32); kp[..., 0] = 900 + np.arange(17); kp[..., 1] = 500 + 9 * np.arange(17)
+    >>> kp = np.full((5, 17, 3), 0.9, np.float32)
+    >>> kp[..., 0], kp[..., 1] = 900 + np.arange(17), 500 + 9 * np.arange(17)
     >>> t = TrackView("4", np.arange(5), kp, np.linspace(0, 1, 5), np.linspace(0, 1, 5) >= 0.5)
     >>> out = Path(tempfile.mkdtemp())
     >>> written = write_clip([t], "demo", sheet=out / "demo.png", tiles=4)
@@ -42,8 +43,9 @@ def write_clip(tracks: list[TrackView], title: str, video: Path | None = None, s
                source: Path | None = None, frame_range: tuple[int, int] | None = None, tiles: int = 6,
                columns: int = 3, still: int | None = None) -> list[Path]:
     """Write the clip's ``video`` (every frame of ``frame_range``; a .png: the frame ``still``, else
-    the middle one) and contact ``sheet`` (``tiles`` frames); over the frames of the video file ``source`` where given (frame f of the poses is
-    its frame f, 0 the first), on a blank ``canvas`` otherwise. Returns the paths written."""
+    the middle one) and contact ``sheet`` (``tiles`` frames), over the frames of the video file
+    ``source`` where given (frame f of the poses is its frame f, 0 the first), else on a blank
+    ``canvas``. Returns the paths written."""
     from pedstate.atomic import replacing
     from pedstate.view import video as vio
 
