@@ -59,7 +59,10 @@ def write_worst(clips: dict[str, list[TrackView]], n: int, out_dir: Path, thresh
     from pedstate.view.clip import write_clip
 
     if video not in (None, "mp4", "gif"):
-        raise ValueError(f"worst_clips_video must be null, mp4 or gif, got {video!r}")
+        from pedstate.errors import InputError
+
+        raise InputError("config", "worst_clips_video", f"must be null, mp4 or gif, got {video!r}",
+                         "pass worst_clips_video=mp4, worst_clips_video=gif or leave it out")
     entries = []
     for rank, (clip, error, frames) in enumerate(ranked(clips, threshold)[:n], 1):
         name = f"{rank:02d}_{re.sub(r'[^A-Za-z0-9_.-]+', '_', clip)}"
