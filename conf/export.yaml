@@ -1,5 +1,5 @@
 # python -m pedstate.export ckpt_path=<run dir>/checkpoints/last.ckpt [output=model.onnx]
-# Writes output (single-step ONNX), output with .json (feature config, net config, group order,
+# Writes output (the frame graph: keypoints, boxes and carried state in, p_walking and new state out), output with .json (feature config, net config, group order,
 # tensor layout) and with .npz (folded NumPy weights); paths are relative to the current directory.
 task_name: export
 ckpt_path: null  # null: the shipped model's checkpoint (pedstate.pretrained)

@@ -7,7 +7,7 @@ ckpt_path: null  # null: the shipped model (pedstate.pretrained); or a training 
 input: ???
 output: preds.csv
 format: auto     # auto | alphapose | coco | openpose
-backend: auto    # auto (fast if numba is installed, else numpy) | fast | numpy | onnx | torch: all give the same numbers
+backend: auto    # auto (an export, the shipped model's too: onnx where onnxruntime is installed; a checkpoint: fast if numba is installed, else numpy) | fast | numpy | onnx (the frame graph) | torch: all give the same numbers
 # Where the input has no track ids, detections are linked into tracks online, one-to-one per
 # frame (pedstate.tracks.linking.link_detections).
 max_gap: 12      # frames a linked track may go undetected and still continue

@@ -22,13 +22,12 @@ import numpy as np
 from pedstate.errors import InputError
 from pedstate.features import FeatureConfig
 from pedstate.features.groups import POSE_GROUPS
-from pedstate.online import kernels
-from pedstate.online.feature_stream import FeatureStream
 from pedstate.online.hysteresis import Hysteresis
 from pedstate.online.slots import SlotTable
 from pedstate.tracks.track import MAX_COORD, guard_keypoints
 
-BACKENDS = ("fast", "numpy", "onnx", "torch")
+FORMAT = "pedstate.online/2"  # an export whose model.onnx is the frame graph
+BACKENDS = ("fast", "numpy", "onnx", "torch")  # onnx: the frame graph (features and network, one ONNX graph)
 
 
 def default_backend() -> str:
@@ -67,7 +66,13 @@ class OnlineEstimator:
         self.hysteresis = hysteresis
         self.net, self.cfg = net, features
         self.groups = list(groups or features.groups)
-        self.stream = FeatureStream(features, 0, self.groups, jit=getattr(net, "jit", False), image_width=image_width)
+        self.image_width = image_width
+        self._graph = getattr(net, "frame_graph", False)  # features inside the graph: no FeatureStream
+        if not self._graph:  # imported here: the frame graph's path loads neither numba nor the feature code
+            from pedstate.online.feature_stream import FeatureStream
+        self.stream = None if self._graph else FeatureStream(features, 0, self.groups, jit=getattr(net, "jit", False),
+                                                            image_width=image_width)
+        self.history = np.zeros((0, getattr(net, "history_size", 0)), np.float64)  # the graph's feature history
         self._in_place = hasattr(net, "step_slots")  # updates the slot rows itself: no gather/scatter here
         self.needs_pose = any(g in POSE_GROUPS for g in self.groups)
         self.needs_box = "box" in self.groups
@@ -81,18 +86,19 @@ class OnlineEstimator:
                         image_width: float = 1920.0, hysteresis: Hysteresis | None = None) -> OnlineEstimator:
         """From a training checkpoint (``.ckpt``), or an exported ``.onnx`` (see ``from_export``).
 
-        ``backend``: one of ``BACKENDS``, or ``auto`` (``default_backend()``)."""
-        backend = default_backend() if backend == "auto" else backend
+        ``backend``: one of ``BACKENDS``, or ``auto`` (a checkpoint: ``default_backend()``; an export:
+        the frame graph, see ``from_export``)."""
         if Path(path).suffix == ".onnx":
             return cls.from_export(path, backend, max_age, image_width, hysteresis)
+        backend = default_backend() if backend == "auto" else backend
         from pedstate.model.checkpoint import load_checkpoint
-        from pedstate.online import step
+        from pedstate.online import frame_graph, step
         from pedstate.online.fast_net import FastNet
+        from pedstate.online.graph_net import GraphNet
         from pedstate.online.numpy_net import NumpyNet
-        from pedstate.online.onnx_net import OnnxNet
 
         net, cfg, _ = load_checkpoint(path)
-        make = {"torch": lambda: step.TorchBackend(net), "onnx": lambda: OnnxNet(step.to_onnx(net)),
+        make = {"torch": lambda: step.TorchBackend(net), "onnx": lambda: GraphNet(frame_graph.to_onnx(net, cfg)),
                 "numpy": lambda: NumpyNet(step.fold_weights(net), net.config.rnn),
                 "fast": lambda: FastNet(step.fold_weights(net), net.config.rnn)}
         if backend not in make:
@@ -117,10 +123,9 @@ class OnlineEstimator:
     @classmethod
     def from_export(cls, path: str | Path, backend: str = "onnx", max_age: int = 30,
                     image_width: float = 1920.0, hysteresis: Hysteresis | None = None) -> OnlineEstimator:
-        """From ``pedstate.export`` output: model.onnx with model.json (and model.npz for numpy/fast); no torch."""
-        from pedstate.online.fast_net import FastNet
-        from pedstate.online.numpy_net import NumpyNet
-        from pedstate.online.onnx_net import OnnxNet
+        """From ``pedstate.export`` output: model.onnx (the frame graph) with model.json (and model.npz
+        for numpy/fast); no torch. ``auto``: the frame graph where onnxruntime imports (no compile
+        step), else ``default_backend()``."""
 
         path = Path(path)
         meta_path = path.with_suffix(".json")
@@ -129,10 +134,23 @@ class OnlineEstimator:
                              "run python -m pedstate.export ckpt_path=... output=<this path>")
         meta = json.loads(meta_path.read_text())
         check_export_files(path, meta)
+        if backend == "auto":
+            import importlib.util
+
+            backend = "onnx" if importlib.util.find_spec("onnxruntime") else default_backend()
         if backend == "onnx":
-            net = OnnxNet(path)
-        elif backend in ("numpy", "fast", "auto"):
-            load = FastNet.load if (default_backend() if backend == "auto" else backend) == "fast" else NumpyNet.load
+            from pedstate.online.graph_net import GraphNet
+
+            if meta.get("format") != FORMAT:
+                raise InputError(path.with_suffix(".json"), "format", f"{meta.get('format')!r} is an export of the "
+                                 f"network alone; backend onnx runs the frame graph ({FORMAT})",
+                                 f"export again: python -m pedstate.export ckpt_path=... output={path}")
+            net = GraphNet(path)
+        elif backend in ("numpy", "fast"):
+            from pedstate.online.fast_net import FastNet
+            from pedstate.online.numpy_net import NumpyNet
+
+            load = FastNet.load if backend == "fast" else NumpyNet.load
             net = load(export_file(path, meta.get("numpy_weights"), "numpy_weights"))
         else:
             raise ValueError(f"an export runs on backend 'onnx', 'fast', 'numpy' or 'auto', got {backend!r}")
@@ -144,7 +162,9 @@ class OnlineEstimator:
         old = self.capacity
         if n <= old:
             return
-        self.stream.resize(n)
+        if self.stream is not None:
+            self.stream.resize(n)
+        self.history = np.concatenate([self.history, np.zeros((n - old, self.history.shape[1]), np.float64)])
         self.state = np.concatenate([self.state, np.zeros((n - old, self.state.shape[1]), np.float32)])
         self._walking = np.concatenate([self._walking, np.zeros(n - old, bool)])
         self.capacity = n
@@ -178,10 +198,13 @@ class OnlineEstimator:
         self._grow(self.slots.capacity)
         if n == 0:
             return np.zeros(0, np.float32)
-        x = self.stream.step(keypoints, boxes, new, slots, ego)
-        if self._in_place:
+        if self._graph:
+            p = self._graph_step(keypoints, boxes, ego, slots, new)
+        elif self._in_place:
+            x = self.stream.step(keypoints, boxes, new, slots, ego)
             p = self.net.step_slots(x, self.state, slots, new)
         else:
+            x = self.stream.step(keypoints, boxes, new, slots, ego)
             state = self.state[slots]
             state[new] = 0.0
             p, state = self.net.step(x, state)
@@ -189,6 +212,18 @@ class OnlineEstimator:
         if self.hysteresis is not None:
             self._walking[slots] = self.hysteresis.step(self._walking[slots], p, new)
         self.slots.seen(frame, ids, slots)
+        return p
+
+    def _graph_step(self, keypoints, boxes, ego, slots, new) -> np.ndarray:
+        """The frame graph on the tracks' rows: a new track starts from zero rows (the graph's rule)."""
+        n = len(slots)
+        state, history = self.state[slots], self.history[slots]
+        if new.any():
+            state[new], history[new] = 0.0, 0.0
+        kp = np.zeros((n, 17, 3), np.float32) if keypoints is None else keypoints
+        bx = np.zeros((n, 4), np.float32) if boxes is None else boxes
+        eg = np.full(n, -1, np.int64) if ego is None else np.asarray(ego, np.int64)
+        p, self.state[slots], self.history[slots] = self.net.run(kp, bx, eg, state, history, self.image_width)
         return p
 
     def walking(self, ids) -> np.ndarray:
@@ -215,6 +250,12 @@ class OnlineEstimator:
         p = self.update_arrays(frame, np.asarray(ids) if ids else np.zeros(0, np.int64), kp, bx)
         return dict(zip(ids, p.tolist()))
 
+    @staticmethod
+    def _clean(keypoints) -> bool:
+        from pedstate.online import kernels
+
+        return kernels.clean(keypoints, MAX_COORD)
+
     def _check(self, frame, ids, keypoints, boxes):
         n = len(ids)
         if self.frame is not None and frame <= self.frame:
@@ -225,7 +266,7 @@ class OnlineEstimator:
             keypoints = np.ascontiguousarray(keypoints, np.float32)  # no copy for the usual C float32 array
             if keypoints.shape != (n, 17, 3):
                 raise ValueError(f"frame {frame}: keypoints must be (N, 17, 3) for N={n} ids, got {keypoints.shape}")
-            if not (self.stream.jit and kernels.clean(keypoints, MAX_COORD)):  # compiled: no temporaries
+            if not (self.stream is not None and self.stream.jit and self._clean(keypoints)):  # compiled: no temporaries
                 keypoints = guard_keypoints(keypoints)
         if self.needs_box:
             if boxes is None:

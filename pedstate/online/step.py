@@ -44,7 +44,7 @@ class StepModule(nn.Module):
         h = state.reshape(n, -1, self.layers, self.hidden).permute(1, 2, 0, 3)  # (h|c, L, N, H)
         h0 = (h[0].contiguous(), h[1].contiguous()) if self.lstm else h[0].contiguous()
         out, new = self.net.rnn(e[:, None], h0)
-        logits = self.net.head(out[:, 0])
+        logits = self.net.head(out[:, 0]) / getattr(self.net, "temperature", 1.0)  # calibration; 1.0 = none
         new = torch.stack(new) if self.lstm else new[None]
         return torch.softmax(logits, dim=-1)[:, 1], new.permute(2, 0, 1, 3).reshape(n, -1)
 

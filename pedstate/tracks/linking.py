@@ -26,7 +26,6 @@ from collections import defaultdict
 from dataclasses import dataclass, field
 
 import numpy as np
-from scipy.optimize import linear_sum_assignment
 
 from pedstate.errors import InputError
 from pedstate.tracks.detections import Detection
@@ -154,6 +153,8 @@ def link_members(detections: list[Detection], min_similarity: float = 0.3, max_g
     by_frame: dict[int, list[Detection]] = defaultdict(list)
     for d in detections:
         by_frame[d.frame].append(d)
+    from scipy.optimize import linear_sum_assignment  # here, not at import: predict on tracked input skips scipy
+
     tracks: list[_Live] = []
     alive: list[int] = []  # indices into tracks
     for frame in sorted(by_frame):

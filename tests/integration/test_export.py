@@ -54,7 +54,10 @@ def test_export_writes_model_config_and_weights(exported):
     assert meta["groups"] == ["position", "distance", "angle", "angle_dynamic", "box"]
     assert meta["features"] == {"groups": meta["groups"], "dynamic": True, "conf_threshold": 0.2}
     assert meta["net"]["rnn"] == "lstm" and meta["inputs"]["state"] == ["n", 128]
-    assert meta["inputs"]["features"][1] == sum(meta["net"]["group_dims"].values())
+    # the frame graph: poses and boxes in, features computed inside
+    assert list(meta["inputs"]) == ["keypoints", "boxes", "ego", "image_width", "state", "history"]
+    K = meta["inputs"]["history"][1]
+    assert meta["outputs"]["history_out"] == ["n", K] and max(b for _, b in meta["history_layout"].values()) == K
     assert meta["columns"]["position"] == [0, 20] and max(meta["check"].values()) < 1e-5
     assert out.with_suffix(".npz").is_file()
 

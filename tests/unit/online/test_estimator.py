@@ -8,7 +8,9 @@ import torch
 
 from pedstate.features import extract
 from pedstate.online import OnlineEstimator, kernels
+from pedstate.online import frame_graph
 from pedstate.online.fast_net import FastNet
+from pedstate.online.graph_net import GraphNet
 from pedstate.online.numpy_net import NumpyNet
 from pedstate.online.onnx_net import OnnxNet
 from pedstate.online.step import TorchBackend, fold_weights, to_onnx
@@ -17,10 +19,12 @@ from tests.helpers.tracks import make_track
 
 FRAMES = 60
 needs_numba = pytest.mark.skipif(not kernels.AVAILABLE, reason="the fast backend needs numba")
-BACKENDS = ["torch", "numpy", "onnx", pytest.param("fast", marks=needs_numba)]
+BACKENDS = ["torch", "numpy", "onnx", "graph", pytest.param("fast", marks=needs_numba)]
 
 
-def backend(net, name):
+def backend(net, name, cfg=None):
+    if name == "graph":  # the frame graph: features, network and state in one ONNX graph
+        return GraphNet(frame_graph.to_onnx(net, cfg))
     if name == "torch":
         return TorchBackend(net)
     if name == "numpy":
@@ -81,7 +85,7 @@ def stream(est, tracks) -> dict:
 def test_stream_equals_batch(features, rnn, name):
     cfg, net = CONFIGS[features], make_net(CONFIGS[features], rnn, seed=len(features))
     tracks = scene()
-    est = OnlineEstimator(backend(net, name), cfg, list(net.config.group_dims), max_age=10, capacity=2)
+    est = OnlineEstimator(backend(net, name, cfg), cfg, list(net.config.group_dims), max_age=10, capacity=2)
     got = stream(est, tracks)
     for tid, (tr, frames) in tracks.items():
         # id 3 is unseen for 15 frames > max_age: its second life is a separate batch track.
@@ -105,6 +109,18 @@ def test_backends_agree_on_two_layers(rnn):
     for p, st in outs[1:]:
         np.testing.assert_allclose(p, outs[0][0], atol=1e-5)
         np.testing.assert_allclose(st, outs[0][1], atol=1e-5)
+
+
+@pytest.mark.parametrize("rnn", ["gru", "lstm"])
+def test_frame_graph_equals_the_estimator_on_two_layers(rnn):
+    cfg = CONFIGS["pose_scale"]
+    net = make_net(cfg, rnn, num_layers=2, hidden_size=32)
+    tracks = scene()
+    ests = [OnlineEstimator(backend(net, name, cfg), cfg, list(net.config.group_dims), max_age=10)
+            for name in ("numpy", "graph")]
+    want, got = (stream(e, tracks) for e in ests)
+    for tid in tracks:
+        np.testing.assert_allclose(list(got[tid].values()), list(want[tid].values()), atol=1e-5)
 
 
 @needs_numba

@@ -1,0 +1,281 @@
+"""The whole per-frame step as one torch module, exported as one ONNX graph: keypoints, boxes and
+each track's carried state in, p_walking and the new state out. Nothing is computed outside it.
+
+Inputs (N tracks, N dynamic; only those the groups read are graph inputs):
+  keypoints  (N, 17, 3) float32  COCO-17 x, y, confidence (finite; a missing joint has confidence 0)
+  boxes      (N, 4) float32      xyxy (the box group)
+  ego        (N,) int64          ego-vehicle state codes, -1 unknown (the box group)
+  state      (N, S) float32      the recurrent state (``step.StepModule``'s layout)
+  history    (N, K) float64      the feature history (``history_layout``)
+Outputs: p_walking (N,), state_out (N, S), history_out (N, K).
+
+A track's first frame starts from all-zero state and history rows; after each frame the caller
+keeps the two ``*_out`` rows for the track's next frame (a frame where the track is absent passes
+nothing and changes nothing). So every track's carried state is two plain arrays and the "is this
+a new track" flag is the zero row itself: every validity flag and frame counter in the history is
+0 there. Features are computed as ``features.pose`` (float32), ``features.scale`` and
+``features.box`` (float64) compute them; the parity tests hold the graph to ``OnlineEstimator``.
+
+Example:
+    >>> from pedstate.features import FeatureConfig, group_dims
+    >>> from pedstate.model import MotionStateNet
+    >>> cfg = FeatureConfig(groups=["position", "scale"])
+    >>> g = FrameStep(MotionStateNet(group_dims(cfg)), cfg)
+    >>> p, s, h = g(torch.zeros(2, 17, 3), torch.zeros(2, 4), torch.full((2,), -1), torch.zeros(2, 64),
+    ...             torch.zeros(2, g.history_size, dtype=torch.float64))
+    >>> p.shape, s.shape, h.shape, [name for name, _, _ in g.layout]
+    (torch.Size([2]), torch.Size([2, 64]), torch.Size([2, 63]), ['scale_seen', 'scale_log_length', 'scale_ok'])
+"""
+
+from __future__ import annotations
+
+import io
+import math
+import warnings
+
+import torch
+from torch import nn
+
+from pedstate.features import FeatureConfig, box, pose, scale
+from pedstate.features.groups import group_dims
+from pedstate.online.step import StepModule, state_size
+from pedstate.tracks.keypoints import J
+
+PI = math.pi
+L_SCALE = max(scale.LAGS) + 1  # forward-filled log lengths kept: this frame and the 30 before
+
+
+def history_layout(cfg: FeatureConfig, groups: list[str]) -> list[tuple[str, int, int]]:
+    """(name, start, end) of each part of a track's history row, for the groups in use.
+
+    >>> history_layout(FeatureConfig(groups=["angle_dynamic"]), ["angle_dynamic"])
+    [('angle_prev', 0, 16), ('angle_prev_ok', 16, 32)]
+    """
+    parts = []
+    if cfg.dynamic and "distance" in groups:
+        parts += [("distance_prev", 12), ("distance_prev_ok", 12)]
+    if "angle_dynamic" in groups:
+        parts += [("angle_prev", 16), ("angle_prev_ok", 16)]
+    if "scale" in groups:
+        parts += [("scale_seen", 1), ("scale_log_length", L_SCALE), ("scale_ok", L_SCALE)]
+    if "box" in groups:
+        parts += [("box_seen", 1), ("box_previous", 5), ("box_signals", box.HIST * box.NUM_SIGNALS),
+                  ("box_band_energy", box.ENERGY * 5 * len(box.BANDS))]
+    out, start = [], 0
+    for name, size in parts:
+        out.append((name, start, start + size))
+        start += size
+    return out
+
+
+def _idx(joints) -> torch.Tensor:
+    return torch.tensor(list(joints), dtype=torch.long)
+
+
+def wrap(a: torch.Tensor) -> torch.Tensor:
+    """``pose.wrap`` for differences of two angles (|a| < 3 pi)."""
+    r = a + PI
+    r = torch.where(r >= 2 * PI, r - 2 * PI, r)
+    r = torch.where(r < 0, r + 2 * PI, r)
+    return r - PI
+
+
+class FrameStep(nn.Module):
+    """One frame of N tracks: features of the groups in ``net``'s order, then the network's step."""
+
+    def __init__(self, net, cfg: FeatureConfig, groups: list[str] | None = None):
+        super().__init__()
+        self.step = StepModule(net)
+        self.cfg = cfg
+        self.groups = list(groups or net.config.group_dims)
+        dims = group_dims(cfg)
+        if [dims[g] for g in self.groups] != self.step.dims:
+            raise ValueError(f"the network's inputs {self.step.dims} are not the groups {self.groups} of {cfg}")
+        self.layout = history_layout(cfg, self.groups)
+        self.slices = {name: (a, b) for name, a, b in self.layout}
+        self.history_size = self.layout[-1][2] if self.layout else 0
+        self.state_size = state_size(net.hparams())
+        self.thr = float(cfg.conf_threshold)
+        self.limb, self.pair_a, self.pair_b = _idx(pose.LIMB_JOINTS), _idx(a for a, _ in pose.PAIRS), \
+            _idx(b for _, b in pose.PAIRS)
+        self.seg_a, self.seg_b = _idx(a for a, _ in pose.SEGMENTS), _idx(b for _, b in pose.SEGMENTS)
+        self.cross_a, self.cross_b = _idx(a for a, _ in pose.CROSS), _idx(b for _, b in pose.CROSS)
+        self.eval()
+
+    @property
+    def inputs(self) -> list[str]:
+        """The graph's input names, in order."""
+        pose_in = any(g != "box" for g in self.groups)
+        return [*(["keypoints"] if pose_in else []), *(["boxes", "ego", "image_width"] if "box" in self.groups else []),
+                "state", *(["history"] if self.history_size else [])]
+
+    def _h(self, history, name):
+        a, b = self.slices[name]
+        return history[:, a:b]
+
+    def forward(self, keypoints, boxes, ego, state, history, image_width=None):
+        feats, new_hist = {}, {}
+        if any(g != "box" for g in self.groups):
+            self._pose(keypoints, history, feats, new_hist)
+        if "box" in self.groups:
+            self._box(boxes, ego, history, image_width, feats, new_hist)
+        x = torch.cat([feats[g] for g in self.groups], dim=1)
+        p, state_out = self.step(x, state)
+        hist_out = torch.cat([new_hist[name] for name, _, _ in self.layout], dim=1) if self.layout else history
+        return p, state_out, hist_out
+
+    def _pose(self, kp, history, feats, new_hist):
+        x, y, c = kp[:, :, 0], kp[:, :, 1], kp[:, :, 2]
+        vb = c >= self.thr
+        v = vb.to(torch.float32)
+        inf = torch.tensor(float("inf"))
+        top = torch.where(vb, y, inf).amin(dim=1)
+        bottom = torch.where(vb, y, -inf).amax(dim=1)
+        h = torch.where(v.sum(dim=1) >= 2, bottom - top, torch.zeros_like(top))
+        H = torch.clamp(h, min=pose.MIN_HEIGHT)[:, None]
+        ls, rs = J["l_shoulder"], J["r_shoulder"]
+        if "position" in self.groups:
+            keep = v[:, self.limb] * (v[:, ls:ls + 1] * v[:, rs:rs + 1])
+            px = (x[:, self.limb] - 0.5 * (x[:, ls:ls + 1] + x[:, rs:rs + 1])) / H * keep
+            py = (y[:, self.limb] - 0.5 * (y[:, ls:ls + 1] + y[:, rs:rs + 1])) / H * keep
+            feats["position"] = torch.stack([px, py], dim=2).reshape(-1, 2 * len(pose.LIMB_JOINTS))
+        if "distance" in self.groups:
+            dx, dy = x[:, self.pair_a] - x[:, self.pair_b], y[:, self.pair_a] - y[:, self.pair_b]
+            lh, rh = J["l_hip"], J["r_hip"]
+            hx, hy = x[:, lh:lh + 1] - x[:, rh:rh + 1], y[:, lh:lh + 1] - y[:, rh:rh + 1]
+            hips = torch.where(vb[:, lh:lh + 1] & vb[:, rh:rh + 1], torch.sqrt(hx * hx + hy * hy), torch.zeros_like(hx))
+            hip_w = torch.maximum(hips, pose.HIP_FLOOR * H)
+            ok = (v[:, self.pair_a] * v[:, self.pair_b]).repeat(1, 3)
+            d = torch.cat([torch.sqrt(dx * dx + dy * dy) / hip_w, dx / H, dy / H], dim=1) * ok
+            if self.cfg.dynamic:
+                prev, prev_ok = self._h(history, "distance_prev"), self._h(history, "distance_prev_ok")
+                diff = (d - prev.to(torch.float32)) * (ok * prev_ok.to(torch.float32))
+                new_hist["distance_prev"], new_hist["distance_prev_ok"] = d.double(), ok.double()
+                d = torch.cat([d, diff], dim=1)
+            feats["distance"] = d
+        if "angle" in self.groups or "angle_dynamic" in self.groups:
+            s = torch.atan2(-(y[:, self.seg_b] - y[:, self.seg_a]), x[:, self.seg_b] - x[:, self.seg_a])
+            s_ok = v[:, self.seg_a] * v[:, self.seg_b]
+            cr = torch.atan2(-(y[:, self.cross_b] - y[:, self.cross_a]), x[:, self.cross_b] - x[:, self.cross_a])
+            c_ok = v[:, self.cross_a] * v[:, self.cross_b]
+            ok = torch.cat([s_ok, s_ok[:, :4] * s_ok[:, 4:], c_ok], dim=1)
+            ang = torch.cat([s, wrap(s[:, :4] - s[:, 4:]), cr], dim=1) * ok
+            if "angle" in self.groups:
+                feats["angle"] = torch.cat([torch.sin(ang) * ok, torch.cos(ang) * ok], dim=1)
+            if "angle_dynamic" in self.groups:
+                prev, prev_ok = self._h(history, "angle_prev"), self._h(history, "angle_prev_ok")
+                feats["angle_dynamic"] = wrap(ang - prev.to(torch.float32)) * (ok * prev_ok.to(torch.float32))
+                new_hist["angle_prev"], new_hist["angle_prev_ok"] = ang.double(), ok.double()
+        if "scale" in self.groups:
+            self._scale(kp, vb, history, feats, new_hist)
+
+    def _scale(self, kp, vb, history, feats, new_hist):
+        k = kp.double()
+        ls, rs, la, ra = scale.SHOULDERS + scale.ANKLES
+        neck = 0.5 * (k[:, ls, :2] + k[:, rs, :2])
+        left_lower = vb[:, la] & (~vb[:, ra] | (k[:, la, 1] >= k[:, ra, 1]))  # argmax: the left one on ties
+        lower = torch.where(left_lower[:, None], k[:, la, :2], k[:, ra, :2])
+        d = lower - neck
+        length = torch.sqrt(d[:, 0] * d[:, 0] + d[:, 1] * d[:, 1])
+        ok = vb[:, ls] & vb[:, rs] & (vb[:, la] | vb[:, ra]) & (length >= 1.0)
+        lt = torch.log(torch.clamp(length, min=1.0))
+        seen = self._h(history, "scale_seen")
+        vals, oks = self._h(history, "scale_log_length"), self._h(history, "scale_ok")
+        now_ok = ok[:, None] | (oks[:, :1] > 0)
+        now = torch.where(ok[:, None], lt[:, None], vals[:, :1])  # carried forward where not seen
+        vals = torch.cat([now, vals[:, :-1]], dim=1)  # index k: k frames back
+        oks = torch.cat([now_ok.double(), oks[:, :-1]], dim=1)
+        out = []
+        for lag in scale.LAGS:
+            span = torch.clamp(seen, max=float(lag))
+            back = torch.gather(vals, 1, span.long())
+            back_ok = torch.gather(oks, 1, span.long()) > 0
+            r = torch.clamp((now - back) / torch.clamp(span, min=1.0) * scale.FPS, -scale.LIMIT, scale.LIMIT)
+            out.append(torch.where(now_ok & back_ok, r, torch.zeros_like(r)))
+        feats["scale"] = torch.cat(out, dim=1).to(torch.float32)
+        new_hist["scale_seen"], new_hist["scale_log_length"], new_hist["scale_ok"] = seen + 1, vals, oks
+
+    def _box(self, boxes, ego, history, image_width, feats, new_hist):
+        b = boxes.double()
+        W = image_width.double().reshape(1, 1)
+        w = torch.clamp(b[:, 2:3] - b[:, 0:1], min=1.0)
+        h = torch.clamp(b[:, 3:4] - b[:, 1:2], min=1.0)
+        logh = torch.log(h)
+        cur = torch.cat([0.5 * (b[:, 0:1] + b[:, 2:3]), 0.5 * (b[:, 1:2] + b[:, 3:4]), logh], dim=1)
+        margin = torch.clamp(torch.minimum(b[:, 0:1], W - b[:, 2:3]) / h, 0.0, 1.0)
+        shape = torch.cat([torch.log(w), logh, w / h, margin], dim=1)
+        seen = self._h(history, "box_seen")
+        prev = self._h(history, "box_previous")
+        first = seen == 0
+        scale_h = torch.exp(cur[:, 2:3])
+        vel = cur - prev[:, :3]
+        vel = torch.cat([vel[:, :2] / scale_h, vel[:, 2:3]], dim=1)
+        vel = torch.where(first, torch.zeros_like(vel), vel)
+        pos = prev[:, 3:5] + vel[:, :2]  # a first frame's previous row is zero
+        centre = torch.cat([0.5 * W, box.HORIZON * W], dim=1)
+        r = vel[:, :2] - (cur[:, :2] - centre) * vel[:, 2:3] / scale_h
+        sig = torch.cat([vel, shape[:, :3], pos, r, torch.abs(r), shape[:, 2:3] ** 2, torch.abs(vel[:, 0:1]),
+                         (shape[:, 3:4] < box.EDGE).double()], dim=1)
+        n_sig, n_band = box.NUM_SIGNALS, 5 * len(box.BANDS)
+        past = self._h(history, "box_signals").reshape(-1, box.HIST, n_sig)
+        sigs = torch.cat([sig[:, None], past[:, :-1]], dim=1)  # index k: k frames back; zero before the first
+        csum = torch.cumsum(sigs, dim=1)
+        t1 = seen + 1
+        means = {Wn: csum[:, Wn - 1] / torch.clamp(t1, max=float(Wn)) for Wn in box.LEVEL1}
+        band = torch.cat([means[a][:, 3:8] - means[c][:, 3:8] for a, c in box.BANDS], dim=1)
+        past_e = self._h(history, "box_band_energy").reshape(-1, box.ENERGY, n_band)
+        energies = torch.cat([(band * band)[:, None], past_e[:, :-1]], dim=1)
+        energy = energies.sum(dim=1) / torch.clamp(t1, max=float(box.ENERGY))
+        code = torch.where(ego < 0, torch.full_like(ego, box.NUM_EGO - 1), ego)
+        onehot = (code[:, None] == torch.arange(box.NUM_EGO)[None]).double()
+        short, long = means[box.SMOOTH[0]], means[box.SMOOTH[1]]
+        aspect = shape[:, 2:3]
+        std = [torch.sqrt(torch.clamp(means[Wn][:, 12:13] - means[Wn][:, 5:6] ** 2, min=0.0) + 1e-6)
+               for Wn in box.ASPECT_STD]
+        slow = [torch.cat([means[Wn][:, 0:1], torch.abs(means[Wn][:, 0:1]), means[Wn][:, 2:3], means[Wn][:, 13:14]],
+                          dim=1) for Wn in box.LONG]
+        feats["box"] = torch.cat([
+            onehot, vel, short[:, :3], long[:, :3],
+            short[:, 8:10], long[:, 8:10], torch.abs(short[:, 8:10]), torch.abs(long[:, 8:10]), torch.abs(long[:, :2]),
+            long[:, 10:12], aspect, aspect - means[box.ENERGY][:, 5:6],
+            torch.log(energy + 1e-6), torch.clamp(t1, max=float(box.ENERGY)) / box.ENERGY,
+            *[means[Wn][:, 5:6] for Wn in box.ASPECT_MEAN], *std, shape[:, 3:4], means[box.EDGE_WINDOW][:, 14:15],
+            *slow, *[torch.clamp(t1, max=float(A)) / A for A in box.AGES[1:]],
+        ], dim=1).to(torch.float32)  # fmt: skip
+        new_hist["box_seen"], new_hist["box_previous"] = t1, torch.cat([cur, pos], dim=1)
+        new_hist["box_signals"] = sigs.reshape(-1, box.HIST * n_sig)
+        new_hist["box_band_energy"] = energies.reshape(-1, box.ENERGY * n_band)
+
+
+class _Exported(nn.Module):
+    """FrameStep with exactly the graph's inputs, in ``FrameStep.inputs`` order."""
+
+    def __init__(self, step: FrameStep):
+        super().__init__()
+        self.frame, self.names = step, step.inputs
+
+    def forward(self, *args):
+        a = dict(zip(self.names, args))
+        n = a["state"].shape[0]
+        return self.frame(a.get("keypoints"), a.get("boxes"), a.get("ego"), a["state"],
+                          a.get("history", torch.zeros(n, 0, dtype=torch.float64)), a.get("image_width"))
+
+
+def to_onnx(net, cfg: FeatureConfig, groups: list[str] | None = None, opset: int = 17) -> bytes:
+    """The frame graph of ``net`` with features ``cfg`` as ONNX bytes (inputs: ``FrameStep.inputs``)."""
+    step = FrameStep(net, cfg, groups)
+    n = 2
+    dummy = {"keypoints": torch.rand(n, 17, 3) * 100, "boxes": torch.tensor([[10.0, 10, 50, 110]] * n),
+             "ego": torch.full((n,), -1), "image_width": torch.tensor([1920.0], dtype=torch.float64),
+             "state": torch.zeros(n, step.state_size),
+             "history": torch.zeros(n, step.history_size, dtype=torch.float64)}
+    names = step.inputs
+    axes = {k: {0: "n"} for k in [*names, "p_walking", "state_out", "history_out"] if k != "image_width"}
+    buf = io.BytesIO()
+    # In eval mode: the exporter restores the mode it found, which must leave the net in eval.
+    with warnings.catch_warnings():  # the exporter's notes (legacy exporter, nn.GRU's shape checks)
+        warnings.simplefilter("ignore")
+        torch.onnx.export(_Exported(step).eval(), tuple(dummy[k] for k in names), buf, dynamo=False, opset_version=opset,
+                          input_names=names, output_names=["p_walking", "state_out", "history_out"],
+                          dynamic_axes=axes)
+    return buf.getvalue()

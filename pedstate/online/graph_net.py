@@ -1,0 +1,42 @@
+"""The frame graph (``frame_graph``, what ``pedstate.export`` writes as model.onnx) in ONNX Runtime:
+features and network in one call, no torch and no numba at run time."""
+
+from __future__ import annotations
+
+from pathlib import Path
+
+import numpy as np
+
+
+class GraphNet:
+    """ONNX Runtime on ``threads`` threads; ``run`` feeds the inputs the graph has.
+
+    ``frame_graph = True`` tells ``OnlineEstimator`` to pass keypoints and boxes instead of features.
+    """
+
+    name = "graph"
+    frame_graph = True
+
+    def __init__(self, model: str | Path | bytes, threads: int = 1):
+        import onnxruntime as ort
+
+        opts = ort.SessionOptions()
+        opts.intra_op_num_threads = opts.inter_op_num_threads = threads
+        opts.graph_optimization_level = ort.GraphOptimizationLevel.ORT_ENABLE_ALL
+        self.session = ort.InferenceSession(model if isinstance(model, bytes) else str(model), opts,
+                                            providers=["CPUExecutionProvider"])
+        shapes = {i.name: i.shape for i in self.session.get_inputs()}
+        if "state" not in shapes or "features" in shapes:
+            raise ValueError("not a frame graph (inputs keypoints/boxes, state, history): export it again with "
+                             "python -m pedstate.export")
+        self.inputs = list(shapes)
+        self.state_size = shapes["state"][1]
+        self.history_size = shapes["history"][1] if "history" in shapes else 0
+        self.outputs = ["p_walking", "state_out", "history_out"][:3 if self.history_size else 2]
+
+    def run(self, keypoints, boxes, ego, state, history, image_width: float):
+        """One frame: returns p_walking (N,), state_out (N, S), history_out (N, K)."""
+        given = {"keypoints": keypoints, "boxes": boxes, "ego": ego, "state": state, "history": history,
+                 "image_width": np.array([image_width], np.float64)}
+        out = self.session.run(self.outputs, {k: given[k] for k in self.inputs})
+        return out[0], out[1], out[2] if self.history_size else history
