@@ -1,13 +1,17 @@
 """Online estimation speed: backend x pedestrians per step, on ONE thread (torch and BLAS).
 
-Rows per backend (fast = the compiled numba path, when numba is installed; numpy; onnx; torch)
-and N in (1, 16, 256, 4096):
+Rows per backend (fast = the compiled numba path, when numba is installed; numpy; onnx-net = the
+network alone as ONNX, features in NumPy; graph = the frame graph, features and network in one ONNX
+graph, what ``pedstate.export`` writes; torch) and N in (1, 16, 256, 4096):
   api      OnlineEstimator.update_arrays: slot lookup + features + network (what a caller pays)
-  network  the backend's step alone on ready features
+  network  the backend's step alone on ready features (for the graph: one session run on ready
+           poses and state rows, the loop of ``examples/run_graph.py`` without its slot lookup)
 and the reference, a torch eager GRUCell network (Linear+BatchNorm+tanh per group, GRUCell,
-Linear, softmax) measured in the same run. Targets (issue 6): one pedestrian through the API at
+Linear, softmax) measured in the same run. Targets: one pedestrian through the API at
 least 5x faster than the eager reference; 4096 pedestrians at most 1.0 us per pedestrian-step,
-with the fraction of the compute floor (FLOPs at 147 GFLOP/s, i.e. 53 kFLOP in 0.36 us). Times
+with the fraction of the compute floor (FLOPs at 147 GFLOP/s, i.e. 53 kFLOP in 0.36 us); the frame
+graph's API within 1.5x of the fast backend's in the same run (per call at 1 pedestrian, per
+pedestrian-step at 4096: ratios, as machines here differ by up to 2x from day to day). Times
 are medians of wall clock (what targets use) and of this thread's CPU time (``cpu_us_per_ped_step``:
 the cost on one core when other processes share it); ``compile_s`` is numba's one-off compile.
 """
@@ -97,7 +101,7 @@ def flops_per_step(net) -> float:
 
 
 # The terminal table's columns (the JSON has every figure: CPU time, calls/s, compile time).
-TABLE_COLUMNS = ("case", "us_per_call", "us_per_ped_step", "floor_fraction")
+TABLE_COLUMNS = ("case", "us_per_call", "us_per_ped_step", "floor_fraction", "vs_fast")
 
 
 def run(quick: bool = False) -> list[dict]:
@@ -117,8 +121,9 @@ def measure(quick: bool) -> list[dict]:
 
     from pedstate.features import FeatureConfig, group_dims
     from pedstate.model import MotionStateNet
-    from pedstate.online import OnlineEstimator, kernels
+    from pedstate.online import OnlineEstimator, frame_graph, kernels
     from pedstate.online.fast_net import FastNet
+    from pedstate.online.graph_net import GraphNet
     from pedstate.online.numpy_net import NumpyNet
     from pedstate.online.onnx_net import OnnxNet
     from pedstate.online.step import TorchBackend, fold_weights, to_onnx
@@ -129,7 +134,8 @@ def measure(quick: bool) -> list[dict]:
     cfg = FeatureConfig()  # the paper's four pose groups (conf/features/all.yaml)
     torch.manual_seed(0)
     net = MotionStateNet(group_dims(cfg)).eval()
-    backends = {"numpy": NumpyNet(fold_weights(net), "gru"), "onnx": OnnxNet(to_onnx(net)), "torch": TorchBackend(net)}
+    backends = {"numpy": NumpyNet(fold_weights(net), "gru"), "onnx-net": OnnxNet(to_onnx(net)),
+                "graph": GraphNet(frame_graph.to_onnx(net, cfg)), "torch": TorchBackend(net)}
     compile_s = {}
     if kernels.AVAILABLE:  # the compiled fast path (numba): first, and its compile time measured
         t = time.perf_counter()
@@ -150,8 +156,14 @@ def measure(quick: bool) -> list[dict]:
         rows.append(row("network", "torch eager GRUCell (reference)", n, t, floor_us, threads))
         kp, boxes = walking_poses(n, 64)
         ids = np.arange(n) * 7 + 3
+        api_us = {}
         for name, b in backends.items():
-            rows.append(row("network", name, n, timeit(lambda: b.step(x, h), seconds), floor_us, threads))
+            if name == "graph":
+                hist = np.zeros((n, b.history_size))
+                t = timeit(lambda: b.run(kp[0], boxes[0], None, h, hist, 1920.0), seconds)
+            else:
+                t = timeit(lambda: b.step(x, h), seconds)
+            rows.append(row("network", name, n, t, floor_us, threads))
             est = OnlineEstimator(b, cfg, capacity=n)
             clock = iter(range(10**9))
 
@@ -161,8 +173,24 @@ def measure(quick: bool) -> list[dict]:
             r = row("api", name, n, timeit(call, seconds), floor_us, threads)
             if name in compile_s:
                 r["compile_s"] = compile_s[name]
-            rows.append(r | target(name, n, r, eager_us[1]))
+            api_us[name] = r
+            rows.append(r | target(name, n, r, eager_us[1]) | graph_target(name, n, r, api_us.get("fast")))
     return rows
+
+
+def graph_target(backend: str, n: int, r: dict, fast: dict | None) -> dict:
+    """The frame graph's target: within 1.5x of the fast backend's API row of the same run
+    (``fast`` measured first, so it is there when the graph's row comes).
+
+    >>> graph_target("graph", 1, {"us_per_call": 30.0, "us_per_ped_step": 30.0}, {"us_per_call": 25.0})
+    {'vs_fast': 1.2, 'target': '<= 1.5x fast', 'met': True}
+    >>> graph_target("graph", 16, {"us_per_call": 90.0, "us_per_ped_step": 5.6}, {"us_per_call": 40.0})
+    {'vs_fast': 2.25}
+    """
+    if backend != "graph" or fast is None:
+        return {}
+    ratio = round(r["us_per_call"] / fast["us_per_call"], 2)
+    return {"vs_fast": ratio, **({"target": "<= 1.5x fast", "met": ratio <= 1.5} if n in (1, 4096) else {})}
 
 
 def target(backend: str, n: int, r: dict, eager_us: float) -> dict:

@@ -1,8 +1,12 @@
 """Start-up: the wall time of fresh processes, started as a user starts them.
 
 - ``python -m pedstate.predict`` with an exported model (``model.onnx`` + ``.json`` + ``.npz``)
-  on one generated 100-frame clip: the first run on a machine (an empty cache, so the compiled
-  kernels are built and written to it) and later runs (the kernels loaded from it);
+  on one generated 100-frame clip, as users run it (``backend=auto``: the frame graph in ONNX
+  Runtime, no torch, no numba): the first run on a machine (an empty cache) and later runs; the
+  target, <= 1.5 s of CPU for the first run, is on CPU time, which neighbours on a shared machine
+  do not inflate;
+- the same with ``backend=fast`` (the compiled kernels: built and written to the cache on the
+  first run, loaded from it later) and ``backend=numpy``, for comparison;
 - ``python -m pedstate.train --help``.
 
 The model is a real one: a one-epoch run on 10 generated videos, exported; the clip is the first
@@ -72,6 +76,8 @@ def run(quick: bool = False) -> list[dict]:
                    "output=preds.csv", "hydra.run.dir=predict"]
         first = run_timed(predict, work, env)
         later = [run_timed(predict, work, env) for _ in range(later_runs)]
+        fast_first = run_timed([*predict, "backend=fast"], work, env)  # the graph's runs left the kernel cache empty
+        fast = [run_timed([*predict, "backend=fast"], work, env) for _ in range(later_runs)]
         numpy = [run_timed([*predict, "backend=numpy"], work, env) for _ in range(later_runs)]
         helps = [run_timed([sys.executable, "-m", "pedstate.train", "--help"], work, env) for _ in range(later_runs)]
         rows_out = sum(1 for _ in open(work / "preds.csv")) - 1
@@ -81,10 +87,13 @@ def run(quick: bool = False) -> list[dict]:
 
     later_m = median(later)
     return [
-        {"case": f"predict, first run on the machine (empty cache), {CLIP_FRAMES}-frame clip ({rows_out} rows)",
-         **median([first]), "load": round(load, 2), "target": "<= 25 s wall", "met": first["wall_s"] <= 25},
-        {"case": f"predict, later runs (kernels cached), median of {later_runs}", **later_m,
-         "target": "<= 3 s wall (moonshot 1.5 s)", "met": later_m["wall_s"] <= 3},
+        {"case": f"predict (frame graph), first run on the machine (empty cache), {CLIP_FRAMES}-frame clip "
+                 f"({rows_out} rows)", **median([first]), "load": round(load, 2), "target": "<= 1.5 s CPU",
+         "met": first["cpu_s"] <= 1.5},
+        {"case": f"predict (frame graph), later runs, median of {later_runs}", **later_m,
+         "target": "<= 1.5 s CPU", "met": later_m["cpu_s"] <= 1.5},
+        {"case": "predict backend=fast, first run (compiles the kernels)", **median([fast_first])},
+        {"case": f"predict backend=fast, later runs (kernels cached), median of {later_runs}", **median(fast)},
         {"case": f"predict backend=numpy, median of {later_runs}", **median(numpy)},
         {"case": f"train --help, median of {later_runs}", **median(helps)},
     ]
