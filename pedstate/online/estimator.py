@@ -217,13 +217,19 @@ class OnlineEstimator:
     def _graph_step(self, keypoints, boxes, ego, slots, new) -> np.ndarray:
         """The frame graph on the tracks' rows: a new track starts from zero rows (the graph's rule)."""
         n = len(slots)
-        state, history = self.state[slots], self.history[slots]
+        # Slots a, a+1, ... (a tracker's usual frame): the rows as views, no gather (the graph copies its outputs).
+        first = int(slots[0])
+        rows = slice(first, first + n) if slots[-1] - first == n - 1 and (n < 3 or (np.diff(slots) == 1).all()) \
+            else slots
+        state, history = self.state[rows], self.history[rows]
         if new.any():
+            if isinstance(rows, slice):  # views: copies first, the carried rows stay as they were until the step
+                state, history = state.copy(), history.copy()
             state[new], history[new] = 0.0, 0.0
         kp = np.zeros((n, 17, 3), np.float32) if keypoints is None else keypoints
         bx = np.zeros((n, 4), np.float32) if boxes is None else boxes
         eg = np.full(n, -1, np.int64) if ego is None else np.asarray(ego, np.int64)
-        p, self.state[slots], self.history[slots] = self.net.run(kp, bx, eg, state, history, self.image_width)
+        p, self.state[rows], self.history[rows] = self.net.run(kp, bx, eg, state, history, self.image_width)
         return p
 
     def walking(self, ids) -> np.ndarray:

@@ -38,10 +38,11 @@ from torch import nn
 
 from pedstate.features import FeatureConfig, box, pose, scale
 from pedstate.features.groups import group_dims
-from pedstate.online.step import StepModule, state_size
-from pedstate.tracks.keypoints import J
+from pedstate.online.step import fold_weights, state_size
+from pedstate.tracks.keypoints import J, NUM_JOINTS
 
 PI = math.pi
+POSE_PARTS = ("distance_prev", "distance_prev_ok", "angle_prev", "angle_prev_ok")  # float32 values, first in the row
 L_SCALE = max(scale.LAGS) + 1  # forward-filled log lengths kept: this frame and the 30 before
 
 
@@ -68,10 +69,6 @@ def history_layout(cfg: FeatureConfig, groups: list[str]) -> list[tuple[str, int
     return out
 
 
-def _idx(joints) -> torch.Tensor:
-    return torch.tensor(list(joints), dtype=torch.long)
-
-
 def wrap(a: torch.Tensor) -> torch.Tensor:
     """``pose.wrap`` for differences of two angles (|a| < 3 pi)."""
     r = a + PI
@@ -80,14 +77,124 @@ def wrap(a: torch.Tensor) -> torch.Tensor:
     return r - PI
 
 
+class FoldedStep(nn.Module):
+    """The network's eval-mode step on ``step.fold_weights``' weights, written out as matmuls and
+    elementwise ops: a few large kernels (ONNX Runtime's GRU/LSTM ops are slow on many rows of
+    one step), the layout of ``step.StepModule`` (same state, same p_walking to float rounding).
+
+    Example:
+        >>> from pedstate.model import MotionStateNet
+        >>> from pedstate.online.step import StepModule
+        >>> net = MotionStateNet({"position": 20, "box": 5}, rnn="lstm").eval()
+        >>> x, s = torch.randn(3, 25), torch.randn(3, 128)
+        >>> a, b = FoldedStep(net)(x, s), StepModule(net)(x, s)
+        >>> bool(torch.allclose(a[0], b[0], atol=1e-6) and torch.allclose(a[1], b[1], atol=1e-6))
+        True
+    """
+
+    def __init__(self, net):
+        super().__init__()
+        w = {k: torch.from_numpy(v) for k, v in fold_weights(net).items()}
+        self.dims = list(net.config.group_dims.values())
+        self.layers, self.hidden = net.config.num_layers, net.config.hidden_size
+        self.lstm = net.config.rnn == "lstm"
+        self.temperature = float(getattr(net, "temperature", 1.0))  # calibration: the logit / T; 1.0 = none
+        for k, v in w.items():
+            self.register_buffer(k, v)
+
+    def forward(self, x: torch.Tensor, state: torch.Tensor) -> tuple[torch.Tensor, torch.Tensor]:
+        H, L = self.hidden, self.layers
+        inp = torch.tanh(x @ self.emb_w + self.emb_b)
+        hs, cs = [], []
+        for l in range(L):
+            h = state[:, l * H:(l + 1) * H]
+            g = torch.cat([inp, h], dim=1) @ getattr(self, f"rnn_w{l}") + getattr(self, f"rnn_b{l}")
+            if self.lstm:
+                c = state[:, (L + l) * H:(L + l + 1) * H]
+                gates = torch.sigmoid(g)
+                c = gates[:, H:2 * H] * c + gates[:, :H] * torch.tanh(g[:, 2 * H:3 * H])
+                h = gates[:, 3 * H:] * torch.tanh(c)
+                cs.append(c)
+            else:
+                rz = torch.sigmoid(g[:, :2 * H])
+                n = torch.tanh(g[:, 2 * H:3 * H] + rz[:, :H] * g[:, 3 * H:])
+                h = n + rz[:, H:] * (h - n)
+            hs.append(h)
+            inp = h
+        logit = (inp @ self.head_w + self.head_b) / self.temperature
+        return torch.sigmoid(logit), torch.cat(hs + cs, dim=1)
+
+
+# The pose groups from one matmul: every coordinate difference they use is linear in the keypoints.
+# Columns of LINEAR (51 keypoint values -> these), in blocks:
+POS = [(j, c) for j in pose.LIMB_JOINTS for c in (0, 1)]  # limb joint - neck, x0 y0 x1 y1 ...
+
+
+def _linear_map() -> tuple[torch.Tensor, dict[str, slice]]:
+    """(51, M) float32: keypoints (N, 51) @ it = the blocks named in the dict (N, block width)."""
+    cols, blocks = [], {}
+    ls, rs = J["l_shoulder"], J["r_shoulder"]
+
+    def block(name, entries):
+        blocks[name] = slice(len(cols), len(cols) + len(entries))
+        cols.extend(entries)
+
+    neck = lambda c: {(ls, c): -0.5, (rs, c): -0.5}  # noqa: E731
+    diff = lambda a, b, c, sign=1.0: {(a, c): sign, (b, c): -sign}  # noqa: E731
+    block("position", [{(j, c): 1.0, **neck(c)} for j, c in POS])
+    block("pair_dxdy", [diff(a, b, c) for c in (0, 1) for a, b in pose.PAIRS])
+    block("norm_x", [diff(a, b, 0) for a, b in pose.PAIRS] + [diff(J["l_hip"], J["r_hip"], 0)])
+    block("norm_y", [diff(a, b, 1) for a, b in pose.PAIRS] + [diff(J["l_hip"], J["r_hip"], 1)])
+    block("dir_x", [diff(b, a, 0) for a, b in pose.SEGMENTS + pose.CROSS])  # x_b - x_a
+    block("dir_y", [diff(a, b, 1) for a, b in pose.SEGMENTS + pose.CROSS])  # -(y_b - y_a): image y points down
+    block("y", [{(j, 1): 1.0} for j in range(NUM_JOINTS)])
+    block("conf", [{(j, 2): 1.0} for j in range(NUM_JOINTS)])  # exact: 1 x c plus zeros (no Gather pass)
+    A = torch.zeros(NUM_JOINTS * 3, len(cols))
+    for k, entry in enumerate(cols):
+        for (j, c), w in entry.items():
+            A[3 * j + c, k] += w
+    return A, blocks
+
+
+def _validity_map() -> tuple[torch.Tensor, torch.Tensor, dict[str, slice]]:
+    """(17, M) 0/1 and (M,) counts: valid joints (N, 17) @ it >= counts = each column's "all its joints valid"."""
+    sets, blocks = [], {}
+    ls, rs = J["l_shoulder"], J["r_shoulder"]
+
+    def block(name, entries):
+        blocks[name] = slice(len(sets), len(sets) + len(entries))
+        sets.extend(entries)
+
+    block("position", [(j, ls, rs) for j, _ in POS])
+    block("distance", [(a, b) for _ in range(3) for a, b in pose.PAIRS])
+    seg = [(a, b) for a, b in pose.SEGMENTS]
+    ang = seg + [seg[k] + seg[k + 4] for k in range(4)] + [(a, b) for a, b in pose.CROSS]  # the 16 raw angles
+    block("angle", ang)
+    block("angle2", ang + ang)  # sin and cos
+    block("hips", [(J["l_hip"], J["r_hip"])])
+    block("height", [tuple(range(NUM_JOINTS))])  # >= 2 valid joints (count below)
+    B = torch.zeros(NUM_JOINTS, len(sets))
+    need = torch.zeros(len(sets))
+    for k, joints in enumerate(sets):
+        B[list(joints), k] = 1.0
+        need[k] = len(joints)
+    need[blocks["height"]] = 2.0
+    return B, need, blocks
+
+
 class FrameStep(nn.Module):
     """One frame of N tracks: features of the groups in ``net``'s order, then the network's step."""
 
     def __init__(self, net, cfg: FeatureConfig, groups: list[str] | None = None):
         super().__init__()
-        self.step = StepModule(net)
+        self.step = FoldedStep(net)
         self.cfg = cfg
         self.groups = list(groups or net.config.group_dims)
+        A, self.lin = _linear_map()
+        B, need, self.val = _validity_map()
+        self.register_buffer("A", A)
+        self.register_buffer("B", B)
+        self.register_buffer("need", need)
         dims = group_dims(cfg)
         if [dims[g] for g in self.groups] != self.step.dims:
             raise ValueError(f"the network's inputs {self.step.dims} are not the groups {self.groups} of {cfg}")
@@ -96,10 +203,6 @@ class FrameStep(nn.Module):
         self.history_size = self.layout[-1][2] if self.layout else 0
         self.state_size = state_size(net.hparams())
         self.thr = float(cfg.conf_threshold)
-        self.limb, self.pair_a, self.pair_b = _idx(pose.LIMB_JOINTS), _idx(a for a, _ in pose.PAIRS), \
-            _idx(b for _, b in pose.PAIRS)
-        self.seg_a, self.seg_b = _idx(a for a, _ in pose.SEGMENTS), _idx(b for _, b in pose.SEGMENTS)
-        self.cross_a, self.cross_b = _idx(a for a, _ in pose.CROSS), _idx(b for _, b in pose.CROSS)
         self.eval()
 
     @property
@@ -115,57 +218,56 @@ class FrameStep(nn.Module):
 
     def forward(self, keypoints, boxes, ego, state, history, image_width=None):
         feats, new_hist = {}, {}
+        pose_parts = [name for name, _, _ in self.layout if name in POSE_PARTS]
+        # the pose groups' history is float32 data: one cast in, one out (not one per part)
+        hist32 = history[:, :self.slices[pose_parts[-1]][1]].to(torch.float32) if pose_parts else None
         if any(g != "box" for g in self.groups):
-            self._pose(keypoints, history, feats, new_hist)
+            self._pose(keypoints, hist32, history, feats, new_hist)
         if "box" in self.groups:
             self._box(boxes, ego, history, image_width, feats, new_hist)
         x = torch.cat([feats[g] for g in self.groups], dim=1)
         p, state_out = self.step(x, state)
-        hist_out = torch.cat([new_hist[name] for name, _, _ in self.layout], dim=1) if self.layout else history
+        parts = [torch.cat([new_hist[n] for n in pose_parts], dim=1).double()] if pose_parts else []
+        parts += [new_hist[name] for name, _, _ in self.layout if name not in POSE_PARTS]
+        hist_out = torch.cat(parts, dim=1) if parts else history
         return p, state_out, hist_out
 
-    def _pose(self, kp, history, feats, new_hist):
-        x, y, c = kp[:, :, 0], kp[:, :, 1], kp[:, :, 2]
-        vb = c >= self.thr
-        v = vb.to(torch.float32)
-        inf = torch.tensor(float("inf"))
-        top = torch.where(vb, y, inf).amin(dim=1)
-        bottom = torch.where(vb, y, -inf).amax(dim=1)
-        h = torch.where(v.sum(dim=1) >= 2, bottom - top, torch.zeros_like(top))
-        H = torch.clamp(h, min=pose.MIN_HEIGHT)[:, None]
-        ls, rs = J["l_shoulder"], J["r_shoulder"]
+    def _pose(self, kp, hist32, history, feats, new_hist):
+        n = kp.shape[0]
+        L = kp.reshape(n, NUM_JOINTS * 3) @ self.A
+        blk = lambda name: L[:, self.lin[name]]  # noqa: E731
+        vb = blk("conf") >= self.thr
+        if any(g in self.groups for g in ("position", "distance", "angle", "angle_dynamic")):
+            ok = (vb.to(torch.float32) @ self.B >= self.need).to(torch.float32)
+            val = lambda name: ok[:, self.val[name]]  # noqa: E731
+            y = blk("y")
+            inf = torch.tensor(float("inf"))
+            top = torch.where(vb, y, inf).amin(dim=1, keepdim=True)
+            bottom = torch.where(vb, y, -inf).amax(dim=1, keepdim=True)
+            h = torch.where(val("height") > 0, bottom - top, 0.0)  # < 2 valid joints: 0
+            H = torch.clamp(h, min=pose.MIN_HEIGHT)
         if "position" in self.groups:
-            keep = v[:, self.limb] * (v[:, ls:ls + 1] * v[:, rs:rs + 1])
-            px = (x[:, self.limb] - 0.5 * (x[:, ls:ls + 1] + x[:, rs:rs + 1])) / H * keep
-            py = (y[:, self.limb] - 0.5 * (y[:, ls:ls + 1] + y[:, rs:rs + 1])) / H * keep
-            feats["position"] = torch.stack([px, py], dim=2).reshape(-1, 2 * len(pose.LIMB_JOINTS))
+            feats["position"] = blk("position") / H * val("position")
         if "distance" in self.groups:
-            dx, dy = x[:, self.pair_a] - x[:, self.pair_b], y[:, self.pair_a] - y[:, self.pair_b]
-            lh, rh = J["l_hip"], J["r_hip"]
-            hx, hy = x[:, lh:lh + 1] - x[:, rh:rh + 1], y[:, lh:lh + 1] - y[:, rh:rh + 1]
-            hips = torch.where(vb[:, lh:lh + 1] & vb[:, rh:rh + 1], torch.sqrt(hx * hx + hy * hy), torch.zeros_like(hx))
-            hip_w = torch.maximum(hips, pose.HIP_FLOOR * H)
-            ok = (v[:, self.pair_a] * v[:, self.pair_b]).repeat(1, 3)
-            d = torch.cat([torch.sqrt(dx * dx + dy * dy) / hip_w, dx / H, dy / H], dim=1) * ok
+            nx, ny = blk("norm_x"), blk("norm_y")
+            norms = torch.sqrt(nx * nx + ny * ny)  # the 4 pairs, then the hips
+            hip_w = torch.maximum(norms[:, 4:] * val("hips"), pose.HIP_FLOOR * H)
+            d = torch.cat([norms[:, :4] / hip_w, blk("pair_dxdy") / H], dim=1) * val("distance")
             if self.cfg.dynamic:
-                prev, prev_ok = self._h(history, "distance_prev"), self._h(history, "distance_prev_ok")
-                diff = (d - prev.to(torch.float32)) * (ok * prev_ok.to(torch.float32))
-                new_hist["distance_prev"], new_hist["distance_prev_ok"] = d.double(), ok.double()
+                prev, prev_ok = self._h(hist32, "distance_prev"), self._h(hist32, "distance_prev_ok")
+                diff = (d - prev) * (val("distance") * prev_ok)
+                new_hist["distance_prev"], new_hist["distance_prev_ok"] = d, val("distance")
                 d = torch.cat([d, diff], dim=1)
             feats["distance"] = d
         if "angle" in self.groups or "angle_dynamic" in self.groups:
-            s = torch.atan2(-(y[:, self.seg_b] - y[:, self.seg_a]), x[:, self.seg_b] - x[:, self.seg_a])
-            s_ok = v[:, self.seg_a] * v[:, self.seg_b]
-            cr = torch.atan2(-(y[:, self.cross_b] - y[:, self.cross_a]), x[:, self.cross_b] - x[:, self.cross_a])
-            c_ok = v[:, self.cross_a] * v[:, self.cross_b]
-            ok = torch.cat([s_ok, s_ok[:, :4] * s_ok[:, 4:], c_ok], dim=1)
-            ang = torch.cat([s, wrap(s[:, :4] - s[:, 4:]), cr], dim=1) * ok
+            s = torch.atan2(blk("dir_y"), blk("dir_x"))  # 8 segments, then the 4 cross-limb pairs
+            ang = torch.cat([s[:, :8], wrap(s[:, :4] - s[:, 4:8]), s[:, 8:]], dim=1) * val("angle")
             if "angle" in self.groups:
-                feats["angle"] = torch.cat([torch.sin(ang) * ok, torch.cos(ang) * ok], dim=1)
+                feats["angle"] = torch.cat([torch.sin(ang), torch.cos(ang)], dim=1) * val("angle2")
             if "angle_dynamic" in self.groups:
-                prev, prev_ok = self._h(history, "angle_prev"), self._h(history, "angle_prev_ok")
-                feats["angle_dynamic"] = wrap(ang - prev.to(torch.float32)) * (ok * prev_ok.to(torch.float32))
-                new_hist["angle_prev"], new_hist["angle_prev_ok"] = ang.double(), ok.double()
+                prev, prev_ok = self._h(hist32, "angle_prev"), self._h(hist32, "angle_prev_ok")
+                feats["angle_dynamic"] = wrap(ang - prev) * (val("angle") * prev_ok)
+                new_hist["angle_prev"], new_hist["angle_prev_ok"] = ang, val("angle")
         if "scale" in self.groups:
             self._scale(kp, vb, history, feats, new_hist)
 
@@ -191,7 +293,7 @@ class FrameStep(nn.Module):
             back = torch.gather(vals, 1, span.long())
             back_ok = torch.gather(oks, 1, span.long()) > 0
             r = torch.clamp((now - back) / torch.clamp(span, min=1.0) * scale.FPS, -scale.LIMIT, scale.LIMIT)
-            out.append(torch.where(now_ok & back_ok, r, torch.zeros_like(r)))
+            out.append(torch.where(now_ok & back_ok, r, 0.0))
         feats["scale"] = torch.cat(out, dim=1).to(torch.float32)
         new_hist["scale_seen"], new_hist["scale_log_length"], new_hist["scale_ok"] = seen + 1, vals, oks
 
@@ -210,7 +312,7 @@ class FrameStep(nn.Module):
         scale_h = torch.exp(cur[:, 2:3])
         vel = cur - prev[:, :3]
         vel = torch.cat([vel[:, :2] / scale_h, vel[:, 2:3]], dim=1)
-        vel = torch.where(first, torch.zeros_like(vel), vel)
+        vel = torch.where(first, 0.0, vel)
         pos = prev[:, 3:5] + vel[:, :2]  # a first frame's previous row is zero
         centre = torch.cat([0.5 * W, box.HORIZON * W], dim=1)
         r = vel[:, :2] - (cur[:, :2] - centre) * vel[:, 2:3] / scale_h

@@ -33,10 +33,13 @@ class GraphNet:
         self.state_size = shapes["state"][1]
         self.history_size = shapes["history"][1] if "history" in shapes else 0
         self.outputs = ["p_walking", "state_out", "history_out"][:3 if self.history_size else 2]
+        self._width = {}
 
     def run(self, keypoints, boxes, ego, state, history, image_width: float):
         """One frame: returns p_walking (N,), state_out (N, S), history_out (N, K)."""
+        if image_width not in self._width:
+            self._width[image_width] = np.array([image_width], np.float64)
         given = {"keypoints": keypoints, "boxes": boxes, "ego": ego, "state": state, "history": history,
-                 "image_width": np.array([image_width], np.float64)}
+                 "image_width": self._width[image_width]}
         out = self.session.run(self.outputs, {k: given[k] for k in self.inputs})
         return out[0], out[1], out[2] if self.history_size else history
