@@ -137,7 +137,8 @@ class OnlineEstimator:
         if backend == "auto":
             import importlib.util
 
-            backend = "onnx" if importlib.util.find_spec("onnxruntime") else default_backend()
+            graph = meta.get("format") == FORMAT and importlib.util.find_spec("onnxruntime") is not None
+            backend = "onnx" if graph else default_backend()  # an export of the network alone: numpy/fast
         if backend == "onnx":
             from pedstate.online.graph_net import GraphNet
 

@@ -99,6 +99,13 @@ class FoldedStep(nn.Module):
         self.layers, self.hidden = net.config.num_layers, net.config.hidden_size
         self.lstm = net.config.rnn == "lstm"
         self.temperature = float(getattr(net, "temperature", 1.0))  # calibration: the logit / T; 1.0 = none
+        H = self.hidden
+        for l in range(self.layers):
+            if not self.lstm:  # two products: the fused GRU matrix's two zero blocks are a quarter of its FLOPs
+                fused = w.pop(f"rnn_w{l}")
+                E = fused.shape[0] - H
+                w[f"rnn_wi{l}"] = fused[:E, :3 * H].contiguous()  # r, z, n of the input
+                w[f"rnn_wh{l}"] = torch.cat([fused[E:, :2 * H], fused[E:, 3 * H:]], dim=1).contiguous()  # r, z, n
         for k, v in w.items():
             self.register_buffer(k, v)
 
@@ -108,17 +115,22 @@ class FoldedStep(nn.Module):
         hs, cs = [], []
         for l in range(L):
             h = state[:, l * H:(l + 1) * H]
-            g = torch.cat([inp, h], dim=1) @ getattr(self, f"rnn_w{l}") + getattr(self, f"rnn_b{l}")
+            b = getattr(self, f"rnn_b{l}")
+            if not self.lstm:
+                gi, gh = inp @ getattr(self, f"rnn_wi{l}"), h @ getattr(self, f"rnn_wh{l}")
+                rz = torch.sigmoid(gi[:, :2 * H] + gh[:, :2 * H] + b[:2 * H])
+                n = torch.tanh(gi[:, 2 * H:] + b[2 * H:3 * H] + rz[:, :H] * (gh[:, 2 * H:] + b[3 * H:]))
+                h = n + rz[:, H:] * (h - n)
+                hs.append(h)
+                inp = h
+                continue
+            g = torch.cat([inp, h], dim=1) @ getattr(self, f"rnn_w{l}") + b
             if self.lstm:
                 c = state[:, (L + l) * H:(L + l + 1) * H]
                 gates = torch.sigmoid(g)
                 c = gates[:, H:2 * H] * c + gates[:, :H] * torch.tanh(g[:, 2 * H:3 * H])
                 h = gates[:, 3 * H:] * torch.tanh(c)
                 cs.append(c)
-            else:
-                rz = torch.sigmoid(g[:, :2 * H])
-                n = torch.tanh(g[:, 2 * H:3 * H] + rz[:, :H] * g[:, 3 * H:])
-                h = n + rz[:, H:] * (h - n)
             hs.append(h)
             inp = h
         logit = (inp @ self.head_w + self.head_b) / self.temperature
