@@ -95,7 +95,9 @@ def fold_weights(net: MotionStateNet) -> dict[str, np.ndarray]:
 
 
 def to_onnx(net: MotionStateNet, opset: int = 17) -> bytes:
-    """The single-step ONNX graph: inputs features (N, D), state (N, S); outputs p_walking (N,), state_out."""
+    """The network's step alone as ONNX (features computed outside; the benchmark's ``onnx-net``; the export
+    writes the frame graph, ``frame_graph.to_onnx``): inputs features (N, D), state (N, S); outputs
+    p_walking (N,), state_out."""
     import io
     import warnings
 
