@@ -108,6 +108,20 @@ def test_predict_from_an_export_caches_its_kernels_and_imports_no_torch(exported
     assert rows[1] and read_csv(tmp_path / "again.csv") == rows == read_csv(tmp_path / "unwritable.csv")
 
 
+def test_predict_through_the_frame_graph_imports_no_torch_numba_or_scipy(exported, tmp_path):
+    """predict's default on an export (and on the shipped model): the graph alone, nothing compiled."""
+    clip = write_alphapose(tmp_path / "clip.json", people())
+    for model in ([f"ckpt_path={exported}"], []):  # an export, then the shipped model
+        out = tmp_path / f"preds{len(model)}.csv"
+        proc = subprocess.run([sys.executable, "-X", "importtime", "-m", "pedstate.predict", *model, f"input={clip}",
+                               f"output={out}"], cwd=tmp_path, env=cli_env(tmp_path / "cache"), capture_output=True,
+                              text=True, timeout=300)
+        assert proc.returncode == 0, proc.stderr[-3000:]
+        assert not imported(proc.stderr) & (HEAVY | {"numba", "scipy"}) and "onnxruntime" in imported(proc.stderr)
+        assert len(read_csv(out)[1]) == sum(len(t) for t in people().values())
+    assert not (tmp_path / "cache" / "numba").exists()
+
+
 def test_train_help_imports_neither_torch_nor_lightning(tmp_path):
     proc = subprocess.run([sys.executable, "-X", "importtime", "-m", "pedstate.train", "--help"], cwd=tmp_path,
                           env=cli_env(tmp_path), capture_output=True, text=True, timeout=120)
