@@ -63,3 +63,11 @@ def test_a_hashed_file_outside_the_export_folder_is_refused(export):
 
 def test_a_plain_name_is_the_file_beside_the_json():
     assert export_file(Path("/m/model.onnx"), "weights.npz", "numpy_weights") == Path("/m/weights.npz")
+
+
+def test_auto_runs_the_frame_graph_and_an_export_of_the_network_alone_falls_back(export):
+    assert OnlineEstimator.from_export(export, backend="auto").net.name == "graph"
+    edit(export, format="pedstate.online/1")  # an export from before the frame graph
+    assert OnlineEstimator.from_export(export, backend="auto").net.name in ("fast", "numpy")
+    with pytest.raises(InputError, match="model.json: format: 'pedstate.online/1' is an export of the network alone"):
+        OnlineEstimator.from_export(export, backend="onnx")
