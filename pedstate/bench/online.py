@@ -25,6 +25,8 @@ import time
 
 import numpy as np
 
+from pedstate.online.sample import walking_poses
+
 PEAK_FLOPS = 53e3 / 0.36e-6  # one core's matmul peak as the design notes state it
 SIZES = (1, 16, 256, 4096)
 
@@ -77,19 +79,6 @@ def eager_reference(net):
             h = cell(e, h)
             return torch.softmax(net.head(h), dim=-1)[:, 1], h
     return step
-
-
-def walking_poses(n: int, T: int, seed: int = 0) -> tuple[np.ndarray, np.ndarray]:
-    """(T, n, 17, 3) keypoints of n swinging figures (10% of joints missing) and (T, n, 4) boxes."""
-    rng = np.random.default_rng(seed)
-    base = rng.uniform(-0.3, 0.3, (17, 2)) + np.linspace(0, 1.7, 17)[:, None] * [0, 1]
-    phase = np.sin(2 * np.pi * np.arange(T)[:, None, None] / 30 + rng.uniform(0, 6, (1, n, 1)))
-    xy = base + 0.1 * phase[..., None] * rng.normal(size=(17, 1))
-    xy = xy * rng.uniform(50, 300, (1, n, 1, 1)) + rng.uniform(0, 1500, (1, n, 1, 2))
-    conf = np.where(rng.random((T, n, 17, 1)) < 0.1, 0.0, 0.9)
-    kp = np.concatenate([xy, conf], axis=-1).astype(np.float32)
-    boxes = np.concatenate([xy.min(2), xy.max(2)], axis=-1).astype(np.float32)
-    return kp, boxes
 
 
 def flops_per_step(net) -> float:

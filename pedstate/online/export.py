@@ -77,8 +77,8 @@ GRAPH_INPUTS = {"keypoints": lambda S, K: ["n", 17, 3], "boxes": lambda S, K: ["
 def check_graph(net, features, graph, tolerance: float, frames: int = 60, n: int = 5) -> float:
     """Max |p_walking difference| of the frame graph to the torch-backed ``OnlineEstimator`` on a
     generated stream (tracks appear, vanish for a while and come back); raises above tolerance."""
-    from pedstate.bench.online import walking_poses
     from pedstate.online.estimator import OnlineEstimator
+    from pedstate.online.sample import walking_poses
     from pedstate.online.step import TorchBackend
 
     kp, boxes = walking_poses(n, frames)
