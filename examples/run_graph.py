@@ -41,6 +41,8 @@ def read_alphapose(path: str) -> dict:
             x, y, w, h = (float(v) for v in item["box"])
         except (KeyError, TypeError, ValueError, IndexError) as err:
             sys.exit(f"{path}: detection {i}: not an AlphaPose entry with image_id, idx, keypoints, box ({err})")
+        if not isinstance(idx, int) or idx < 0:  # no tracker ran: pedstate.predict links such detections itself
+            sys.exit(f"{path}: detection {i}: idx {idx!r} is not a tracker's track id (an integer >= 0)")
         bad = ~np.isfinite(kp).all(axis=1)  # a joint with a non-finite value is missing
         kp[bad] = 0.0
         kp[:, :2] = np.clip(kp[:, :2], -MAX_COORD, MAX_COORD)
