@@ -44,7 +44,7 @@ class StepModule(nn.Module):
         h = state.reshape(n, -1, self.layers, self.hidden).permute(1, 2, 0, 3)  # (h|c, L, N, H)
         h0 = (h[0].contiguous(), h[1].contiguous()) if self.lstm else h[0].contiguous()
         out, new = self.net.rnn(e[:, None], h0)
-        logits = self.net.head(out[:, 0])
+        logits = self.net.head(out[:, 0]) / getattr(self.net, "temperature", 1.0)  # calibration; 1.0 = none
         new = torch.stack(new) if self.lstm else new[None]
         return torch.softmax(logits, dim=-1)[:, 1], new.permute(2, 0, 1, 3).reshape(n, -1)
 
@@ -95,7 +95,9 @@ def fold_weights(net: MotionStateNet) -> dict[str, np.ndarray]:
 
 
 def to_onnx(net: MotionStateNet, opset: int = 17) -> bytes:
-    """The single-step ONNX graph: inputs features (N, D), state (N, S); outputs p_walking (N,), state_out."""
+    """The network's step alone as ONNX (features computed outside; the benchmark's ``onnx-net``; the export
+    writes the frame graph, ``frame_graph.to_onnx``): inputs features (N, D), state (N, S); outputs
+    p_walking (N,), state_out."""
     import io
     import warnings
 
