@@ -2,6 +2,10 @@
 # input: an AlphaPose results JSON, a directory of them (one clip per file), an OpenPose
 # --write_json directory (one clip), or a directory of OpenPose directories. Paths are
 # relative to the current directory.
+defaults:
+  - engine: local  # local (this process) | dask (pip install "pedstate[corpus]"): see conf/engine/
+  - _self_
+
 task_name: predict
 ckpt_path: null  # null: the shipped model (pedstate.pretrained); or a training checkpoint, or an exported model.onnx
 input: ???

@@ -14,6 +14,8 @@ from __future__ import annotations
 
 import csv
 import logging
+import os
+import time
 from collections import defaultdict
 from pathlib import Path
 
@@ -109,45 +111,92 @@ def stream_clip(estimator, tracks) -> tuple[list[np.ndarray], list[np.ndarray]]:
 
 
 def predict_files(cfg: DictConfig) -> int:
-    """Write ``cfg.output`` (HEADER's columns) for every clip under ``cfg.input``; returns the rows written."""
-    from pedstate.online import OnlineEstimator
-    from pedstate.tracks.formats import READERS
-
-    if cfg.format not in ("auto", *READERS):
-        raise InputError("config", "format", f"unknown pose format {cfg.format!r}", f"choose from {['auto', *READERS]}")
-    from pedstate.tracks.linking import check_linking
-
-    hysteresis = states(cfg)
-    check_linking(cfg.max_gap, cfg.min_similarity, cfg.min_length)  # also where the input has ids: said at once
-    clips = find_clips(Path(cfg.input), cfg.format)  # before the model: a wrong path fails at once
-    out = Path(cfg.output)
-    check_output(out, Path(cfg.input), clips)
-    if cfg.ckpt_path:
-        est = OnlineEstimator.from_checkpoint(cfg.ckpt_path, cfg.backend, cfg.max_age, cfg.image_width, hysteresis)
-    else:
-        est = OnlineEstimator.from_pretrained(cfg.backend, cfg.max_age, cfg.image_width, hysteresis)
-    n_rows = 0
+    """Write ``cfg.output`` (HEADER's columns) for every clip under ``cfg.input``, in this
+    process, clip after clip; returns the rows written. (``engine=dask`` spreads the clips over
+    Dask workers instead: ``pedstate.prediction.corpus``.)"""
+    clips, out, hysteresis = prepare(cfg)
+    est = estimator(cfg, hysteresis)
+    n_rows, started = 0, time.perf_counter()
     # Rows go to a temporary file renamed onto output only when every clip is done: an error
     # leaves an existing output as it was, never a partial or emptied one.
     with replacing(out) as (tmp,), open(tmp, "w", newline="") as f:
         writer = csv.writer(f)
         writer.writerow(HEADER)
         for k, (clip, fmt, path) in enumerate(clips, 1):
-            skips = None if cfg.strict else {}
-            tracks, how = clip_tracks(READERS[fmt](path, skips), clip, cfg, path, skips)
-            tracks = [t for t in tracks if len(t)]
-            probs, walking_states = stream_clip(est, tracks) if tracks else ([], [])
-            if probs and not all(np.isfinite(p).all() for p in probs):
-                raise InputError(cfg.ckpt_path, "model output", f"non-finite p_walking on clip {clip} ({path})",
-                                 "the model is broken: use a checkpoint of a healthy run, or re-export it")
-            for t, p, walking in zip(tracks, probs, walking_states):
-                writer.writerows([clip, t.track_id, int(fr), f"{q:.6f}", "walking" if w else "standing"]
-                                 for fr, q, w in zip(t.frames, p, walking))
-                n_rows += len(t)
-            log.info("[%d/%d] %s (%s): %d tracks (%s), %d frames%s", k, len(clips), clip, fmt, len(tracks), how,
-                     sum(len(t) for t in tracks), f"; skipped {skips}" if skips else "")
+            rows, account = predict_clip(est, clip, fmt, path, cfg)
+            writer.writerows(rows)
+            n_rows += len(rows)
+            log.info("[%d/%d] %s (%s): %s", k, len(clips), clip, fmt, account)
     log.info("wrote %d rows to %s", n_rows, out)
+    log.info("%s", throughput(len(clips), n_rows, time.perf_counter() - started, "1 process"))
     return n_rows
+
+
+def prepare(cfg: DictConfig):
+    """The settings checked and the clips found, before any model is loaded: (clips, output path,
+    state rule). A wrong path or setting fails at once, naming it."""
+    from pedstate.tracks.formats import READERS
+    from pedstate.tracks.linking import check_linking
+
+    if cfg.format not in ("auto", *READERS):
+        raise InputError("config", "format", f"unknown pose format {cfg.format!r}", f"choose from {['auto', *READERS]}")
+    hysteresis = states(cfg)
+    check_linking(cfg.max_gap, cfg.min_similarity, cfg.min_length)  # also where the input has ids: said at once
+    clips = find_clips(Path(cfg.input), cfg.format)
+    out = Path(cfg.output)
+    check_output(out, Path(cfg.input), clips)
+    return clips, out, hysteresis
+
+
+def predict_clip(est, clip: str, fmt: str, path: Path, cfg) -> tuple[list[list], str]:
+    """The output rows of one clip (HEADER's columns, ``p_walking`` with 6 decimals) and the
+    log's account of it (tracks, how they were found, frames, skipped entries)."""
+    from pedstate.tracks.formats import READERS
+
+    skips = None if cfg.strict else {}
+    tracks, how = clip_tracks(READERS[fmt](path, skips), clip, cfg, path, skips)
+    tracks = [t for t in tracks if len(t)]
+    probs, walking_states = stream_clip(est, tracks) if tracks else ([], [])
+    if probs and not all(np.isfinite(p).all() for p in probs):
+        raise InputError(cfg.ckpt_path, "model output", f"non-finite p_walking on clip {clip} ({path})",
+                         "the model is broken: use a checkpoint of a healthy run, or re-export it")
+    rows = [[clip, t.track_id, int(fr), f"{q:.6f}", "walking" if w else "standing"]
+            for t, p, walking in zip(tracks, probs, walking_states) for fr, q, w in zip(t.frames, p, walking)]
+    account = f"{len(tracks)} tracks ({how}), {len(rows)} frames" + (f"; skipped {skips}" if skips else "")
+    return rows, account
+
+
+def estimator(cfg, hysteresis=None):
+    """The online estimator of ``cfg.ckpt_path`` (null: the shipped model) on ``cfg.backend``."""
+    from pedstate.online import OnlineEstimator
+
+    hysteresis = hysteresis or states(cfg)
+    if cfg.ckpt_path:
+        return OnlineEstimator.from_checkpoint(cfg.ckpt_path, cfg.backend, cfg.max_age, cfg.image_width, hysteresis)
+    return OnlineEstimator.from_pretrained(cfg.backend, cfg.max_age, cfg.image_width, hysteresis)
+
+
+ENGINES = ("local", "dask")
+
+
+def engine_name(cfg) -> str:
+    """``engine.name`` (``local`` where the config has no engine group), checked."""
+    engine = cfg.get("engine") or {"name": "local"}
+    name = engine.get("name", "local")
+    if name not in ENGINES:
+        raise InputError("config", "engine.name", f"unknown engine {name!r}", "choose engine=local or engine=dask")
+    return name
+
+
+def throughput(clips: int, rows: int, seconds: float, where: str) -> str:
+    """One line for the log: clips/s and pedestrian-frames/s (rows/s) over ``seconds`` of wall time.
+
+    >>> throughput(200, 26000, 4.0, "2 workers").split(", load")[0]
+    'predicted 200 clips, 26000 pedestrian-frames in 4.00 s on 2 workers: 50.0 clips/s, 6500 pedestrian-frames/s'
+    """
+    load = ", load average %.2f" % os.getloadavg()[0] if hasattr(os, "getloadavg") else ""
+    return (f"predicted {clips} clips, {rows} pedestrian-frames in {seconds:.2f} s on {where}: "
+            f"{clips / max(seconds, 1e-9):.1f} clips/s, {rows / max(seconds, 1e-9):.0f} pedestrian-frames/s{load}")
 
 
 def states(cfg: DictConfig):

@@ -44,6 +44,7 @@ def read_csv(path: Path) -> tuple[list[str], list[dict]]:
 def config(ckpt, input, output, **kw):
     base = OmegaConf.load(Path(__file__).parents[2] / "conf" / "predict.yaml")
     base.pop("hydra")
+    base.pop("defaults", None)  # the engine group: engine=local unless a test sets engine
     return OmegaConf.merge(base, {"ckpt_path": str(ckpt), "input": str(input), "output": str(output), **kw})
 
 

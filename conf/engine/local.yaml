@@ -1,0 +1,2 @@
+# In this process, clip after clip (the default).
+name: local
