@@ -49,6 +49,7 @@ class ClipResult:
     account: str = ""
     error: str = ""
     trace: str = ""
+    cpu_s: float = 0.0  # the worker thread's CPU time on the clip
 
 
 def worker_settings(cfg: DictConfig) -> dict:
@@ -72,26 +73,36 @@ def worker_estimator(settings: dict):
     return cache[key]
 
 
-def warm(settings: dict) -> None:
+def warm(settings: dict) -> str:
     """Imports and the model loaded on a worker before the clock starts (as ``engine=local``
-    loads its model before its first clip)."""
-    worker_estimator(settings)
+    loads its model before its first clip); the error as text where that fails."""
+    try:
+        worker_estimator(settings)
+    except Exception as err:  # noqa: BLE001
+        return f"{type(err).__name__}: {err}"
+    return ""
+
+
+def run_clips(settings: dict, clips: list[tuple[int, str, str, str]]) -> list[tuple[int, ClipResult]]:
+    """A worker's task: the rows of a few clips ((index, name, format, path) each)."""
+    return [(i, run_clip(settings, clip, fmt, path)) for i, clip, fmt, path in clips]
 
 
 def run_clip(settings: dict, clip: str, fmt: str, path: str) -> ClipResult:
-    """A worker's task: one clip's rows. Errors come back as text (an exception of pedstate's
-    own need not unpickle on the client), with the traceback for the log."""
+    """One clip's rows. Errors come back as text (an exception of pedstate's own need not
+    unpickle on the client), with the traceback for the log."""
+    cpu = time.thread_time()
     try:
         rows, account = predict_clip(worker_estimator(settings), clip, fmt, Path(path), OmegaConf.create(settings))
     except Exception as err:  # noqa: BLE001 (any failure is reported against its clip)
         return ClipResult(error=f"{type(err).__name__}: {err}", trace=traceback.format_exc())
     buf = io.StringIO(newline="")
     csv.writer(buf).writerows(rows)
-    return ClipResult(buf.getvalue(), len(rows), account)
+    return ClipResult(buf.getvalue(), len(rows), account, cpu_s=time.thread_time() - cpu)
 
 
-def check_engine(engine) -> None:
-    for key in ("workers", "threads_per_worker"):
+def check_engine(engine, keys) -> None:
+    for key in keys:
         value = engine.get(key)
         if type(value) is not int or value < 1:
             raise InputError("config", f"engine.{key}", f"must be a whole number >= 1, got {value!r}",
@@ -107,6 +118,8 @@ def dask_client(engine):
     except ImportError:
         raise InputError("config", "engine", "engine=dask needs Dask distributed, which is not installed",
                          INSTALL) from None
+    local = () if engine.get("address") else ("workers", "threads_per_worker")
+    check_engine(engine, (*local, "clips_per_task"))
     quiet = logging.getLogger("distributed")
     level, _ = quiet.level, quiet.setLevel(logging.WARNING)  # Dask's own INFO lines would outnumber ours
     try:
@@ -128,7 +141,6 @@ def connect(engine, Client, LocalCluster):
         with client:
             yield client, f"{len(client.scheduler_info()['workers'])} workers of {engine.address}"
         return
-    check_engine(engine)
     # processes: each worker its own interpreter (the estimators are not shared); no dashboard
     # (a fixed port would clash between runs on one machine).
     with LocalCluster(n_workers=engine.workers, threads_per_worker=engine.threads_per_worker, processes=True,
@@ -141,36 +153,49 @@ def predict_corpus(cfg: DictConfig) -> int:
     workers (``cfg.engine``); the same rows as ``stream.predict_files``. Returns the rows written."""
     clips, out, _ = prepare(cfg)
     settings = worker_settings(cfg)
-    store = PartStore(out, settings, clips)
-    todo = store.missing()
-    if len(todo) < len(clips):
-        log.info("%d of %d clips already finished by an earlier run (%s): predicting the other %d",
-                 len(clips) - len(todo), len(clips), store.dir, len(todo))
-    failed, n_rows, done = [], 0, len(clips) - len(todo)
     with dask_client(cfg.engine) as (client, where):
         from dask.distributed import as_completed
 
+        store = PartStore(out, settings, clips)
+        todo = store.missing()
+        if len(todo) < len(clips):
+            log.info("%d of %d clips already finished by an earlier run (%s): predicting the other %d",
+                     len(clips) - len(todo), len(clips), store.dir, len(todo))
+        failed, n_rows, done, cpu_s = [], 0, len(clips) - len(todo), 0.0
         log.info("predicting %d clips on %s", len(todo), where)
-        client.gather([client.submit(warm, settings, workers=[w], pure=False)
-                       for w in client.scheduler_info()["workers"]])
+        workers = list(client.scheduler_info()["workers"])
+        if not workers:
+            log.warning("the scheduler has no workers yet: the clips wait for the first to join")
+        for worker, error in zip(workers, client.gather([client.submit(warm, settings, workers=[w], pure=False)
+                                                         for w in workers])):
+            if error:
+                raise InputError(settings["ckpt_path"] or "the shipped model", f"worker {worker}",
+                                 f"cannot load the model: {error}", "install pedstate on every worker, and let "
+                                 "each see the model and the inputs at the paths this machine uses")
         started = time.perf_counter()
-        futures = {client.submit(run_clip, settings, *clips[i][:2], str(clips[i][2]), pure=False): i for i in todo}
+        # A few clips per task: a task's round trip through the scheduler costs about as much as a
+        # short clip (docs/scaling.md).
+        size = cfg.engine.clips_per_task
+        tasks = [(i, *clips[i][:2], str(clips[i][2])) for i in todo]
+        batches = [tasks[k : k + size] for k in range(0, len(tasks), size)]
+        futures = {client.submit(run_clips, settings, batch, pure=False): batch for batch in batches}
         for future in as_completed(futures):
-            i = futures.pop(future)
-            clip, fmt, path = clips[i]
+            batch = futures.pop(future)
             try:
-                result = future.result()
+                results = future.result()
             except Exception as err:  # noqa: BLE001 (the task never returned: e.g. Dask's KilledWorker)
-                result = ClipResult(error=f"{type(err).__name__}: {err}")
+                results = [(i, ClipResult(error=f"{type(err).__name__}: {err}")) for i, *_ in batch]
             future.release()
-            if result.error:
-                failed.append((clip, path, result.error))
-                log.error("clip %s (%s) failed: %s%s", clip, path, result.error,
-                          f"\n{result.trace}" if result.trace and not result.error.startswith("InputError") else "")
-                continue
-            store.write(i, result.text)
-            done, n_rows = done + 1, n_rows + result.rows
-            log.info("[%d/%d] %s (%s): %s", done, len(clips), clip, fmt, result.account)
+            for i, result in results:
+                clip, fmt, path = clips[i]
+                if result.error:
+                    failed.append((clip, path, result.error))
+                    log.error("clip %s (%s) failed: %s%s", clip, path, result.error,
+                              f"\n{result.trace}" if result.trace and not result.error.startswith("InputError") else "")
+                    continue
+                store.write(i, result.text)
+                done, n_rows, cpu_s = done + 1, n_rows + result.rows, cpu_s + result.cpu_s
+                log.info("[%d/%d] %s (%s): %s", done, len(clips), clip, fmt, result.account)
         seconds = time.perf_counter() - started
     if failed:
         clip, path, error = failed[0]
@@ -178,7 +203,7 @@ def predict_corpus(cfg: DictConfig) -> int:
         raise InputError(path, f"clip {clip}", f"{error}{others}",
                          f"fix or remove it and run the same command again: the {done} finished clips are kept in "
                          f"{store.dir} and are not predicted again")
-    log.info("%s", throughput(len(todo), n_rows, seconds, where))
+    log.info("%s", throughput(len(todo), n_rows, seconds, where, cpu_s))  # cpu_s: the workers' threads
     n_rows = store.join(HEADER)
     log.info("wrote %d rows to %s", n_rows, out)
     return n_rows

@@ -116,7 +116,7 @@ def predict_files(cfg: DictConfig) -> int:
     Dask workers instead: ``pedstate.prediction.corpus``.)"""
     clips, out, hysteresis = prepare(cfg)
     est = estimator(cfg, hysteresis)
-    n_rows, started = 0, time.perf_counter()
+    n_rows, started, cpu = 0, time.perf_counter(), time.process_time()
     # Rows go to a temporary file renamed onto output only when every clip is done: an error
     # leaves an existing output as it was, never a partial or emptied one.
     with replacing(out) as (tmp,), open(tmp, "w", newline="") as f:
@@ -128,7 +128,8 @@ def predict_files(cfg: DictConfig) -> int:
             n_rows += len(rows)
             log.info("[%d/%d] %s (%s): %s", k, len(clips), clip, fmt, account)
     log.info("wrote %d rows to %s", n_rows, out)
-    log.info("%s", throughput(len(clips), n_rows, time.perf_counter() - started, "1 process"))
+    log.info("%s", throughput(len(clips), n_rows, time.perf_counter() - started, "1 process",
+                              time.process_time() - cpu))
     return n_rows
 
 
@@ -188,15 +189,17 @@ def engine_name(cfg) -> str:
     return name
 
 
-def throughput(clips: int, rows: int, seconds: float, where: str) -> str:
-    """One line for the log: clips/s and pedestrian-frames/s (rows/s) over ``seconds`` of wall time.
+def throughput(clips: int, rows: int, seconds: float, where: str, cpu_s: float | None = None) -> str:
+    """One line for the log: clips/s and pedestrian-frames/s (rows/s) over ``seconds`` of wall
+    time, the CPU time spent in the clips (``cpu_s``) and the load average.
 
-    >>> throughput(200, 26000, 4.0, "2 workers").split(", load")[0]
-    'predicted 200 clips, 26000 pedestrian-frames in 4.00 s on 2 workers: 50.0 clips/s, 6500 pedestrian-frames/s'
+    >>> throughput(200, 26000, 4.0, "2 workers", 7.5).split(": ")[1].split("; load")[0]
+    '50.0 clips/s, 6500 pedestrian-frames/s; CPU time in the clips 7.50 s'
     """
-    load = ", load average %.2f" % os.getloadavg()[0] if hasattr(os, "getloadavg") else ""
+    cpu = f"; CPU time in the clips {cpu_s:.2f} s" if cpu_s is not None else ""
+    load = "; load average %.2f" % os.getloadavg()[0] if hasattr(os, "getloadavg") else ""
     return (f"predicted {clips} clips, {rows} pedestrian-frames in {seconds:.2f} s on {where}: "
-            f"{clips / max(seconds, 1e-9):.1f} clips/s, {rows / max(seconds, 1e-9):.0f} pedestrian-frames/s{load}")
+            f"{clips / max(seconds, 1e-9):.1f} clips/s, {rows / max(seconds, 1e-9):.0f} pedestrian-frames/s{cpu}{load}")
 
 
 def states(cfg: DictConfig):

@@ -36,7 +36,8 @@ def corpus(root: Path, n: int, frames: int = 40) -> Path:
 def settings(poses: Path, out: Path, **engine):
     """predict's config: the shipped model on the NumPy backend (nothing to compile on fresh workers)."""
     return config("", poses, out, backend="numpy", engine={"name": "dask", "workers": 2, "threads_per_worker": 1,
-                                                            "address": None, "timeout": 10, **engine})
+                                                            "address": None, "timeout": 10, "clips_per_task": 2,
+                                                            **engine})
 
 
 @pytest.fixture(scope="module")
