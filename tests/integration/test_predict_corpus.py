@@ -118,3 +118,13 @@ def test_a_worker_killed_mid_run_loses_nothing(tmp_path, cluster):
     predict_files(config("", poses, one, backend="numpy"))
     assert killed and killed[0] < 24, "the worker was killed after the last clip: nothing was tested"
     assert out.read_bytes() == one.read_bytes()
+
+
+def test_a_model_the_workers_cannot_load_stops_the_run_naming_the_worker(tmp_path, cluster):
+    poses = corpus(tmp_path / "poses", 2)
+    cfg = settings(poses, tmp_path / "preds.csv", address=cluster.scheduler_address)
+    cfg.ckpt_path = str(tmp_path / "gone" / "last.ckpt")
+    with pytest.raises(InputError) as err:
+        predict_corpus(cfg)
+    assert err.value.entry.startswith("worker tcp://") and "cannot load the model" in err.value.problem
+    assert "last.ckpt" in err.value.problem and not (tmp_path / "preds.csv").exists()
