@@ -1,7 +1,7 @@
 """A corpus of clips predicted on Dask workers: ``python -m pedstate.predict input=<dir>
 output=preds.csv engine=dask [engine.workers=4 | engine.address=tcp://<scheduler>:8786]``.
 
-One task per clip. Each worker builds the online estimator once (per thread) and runs
+A task is a few clips (``engine.clips_per_task``). Each worker builds the online estimator once (per thread) and runs
 ``stream.predict_clip`` on the clips it is given, exactly as ``engine=local`` does in one
 process; the rows come back here and each clip is kept as a part file as soon as it arrives
 (``parts.PartStore``). When every clip is done the parts are joined, in clip order, into the
@@ -34,9 +34,9 @@ from pedstate.prediction.parts import PartStore
 from pedstate.prediction.stream import HEADER, estimator, predict_clip, prepare, throughput
 
 log = logging.getLogger(__name__)
-# What a worker needs of predict's config: the model, the reading and linking, the state rule.
-SETTINGS = ("ckpt_path", "backend", "max_age", "image_width", "threshold", "hysteresis", "strict", "max_gap",
-            "min_similarity", "min_length")
+# predict's config less what only this process reads: a worker gets every setting of the model,
+# the reading and linking and the state rule, including any added later.
+NOT_SENT = ("engine", "input", "output", "task_name", "defaults", "hydra")
 INSTALL = 'pip install "pedstate[corpus]" (Dask distributed)'
 
 
@@ -54,7 +54,7 @@ class ClipResult:
 
 def worker_settings(cfg: DictConfig) -> dict:
     """The part of predict's config a worker reads, with the model's path made absolute."""
-    settings = {k: OmegaConf.to_container(cfg[k]) if OmegaConf.is_config(cfg[k]) else cfg[k] for k in SETTINGS}
+    settings = {k: v for k, v in OmegaConf.to_container(cfg, resolve=True).items() if k not in NOT_SENT}
     if settings["ckpt_path"]:
         settings["ckpt_path"] = str(Path(settings["ckpt_path"]).resolve())
     return settings

@@ -38,7 +38,7 @@ from pathlib import Path
 from pedstate.atomic import replacing
 
 log = logging.getLogger(__name__)
-KEY_FILE = "key.json"
+KEY_FILE = "run.key"  # not .json: a part directory inside an input directory is no pose folder
 
 
 def signature(path: Path) -> list:

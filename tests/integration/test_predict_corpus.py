@@ -87,7 +87,7 @@ def test_parts_of_other_settings_are_not_reused(tmp_path, cluster, caplog):
     poses = corpus(tmp_path / "poses", 3)
     parts = tmp_path / ".preds.csv.parts"
     parts.mkdir()
-    (parts / "key.json").write_text('{"sha256": "another run", "clips": 3}')
+    (parts / "run.key").write_text('{"sha256": "another run", "clips": 3}')
     (parts / "0000000-0123456789abcdef.csv").write_text("stale,0,0,0.5,walking\r\n")
     out = tmp_path / "preds.csv"
     with caplog.at_level("INFO"):
