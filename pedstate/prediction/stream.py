@@ -167,8 +167,8 @@ def predict_clip(est, clip: str, fmt: str, path: Path, cfg) -> tuple[list[list],
     return rows, account
 
 
-def estimator(cfg, hysteresis=None):
-    """The online estimator of ``cfg.ckpt_path`` (null: the shipped model) on ``cfg.backend``."""
+def estimator(cfg: DictConfig, hysteresis=None):
+    """predict's estimator: ``cfg.ckpt_path`` (a checkpoint or an export), else the shipped model."""
     from pedstate.online import OnlineEstimator
 
     hysteresis = hysteresis or states(cfg)
