@@ -1,10 +1,12 @@
+# The best epoch by validation balanced accuracy; on a tie the lower validation loss, then the later epoch.
 model_checkpoint:
-  _target_: lightning.pytorch.callbacks.ModelCheckpoint
+  _target_: pedstate.training.callbacks.BestCheckpoint
   dirpath: ${paths.output_dir}/checkpoints
   filename: best-epoch{epoch:03d}
   auto_insert_metric_name: false
   monitor: val/balanced_accuracy
   mode: max
+  tie_break: val/loss
 # Every epoch's end, replacing the one before (ModelCheckpoint's own save_last writes only when a
 # best checkpoint is written, so it would lag behind a run whose validation stops improving).
 last_checkpoint:
@@ -21,6 +23,7 @@ best_epoch:
   _target_: pedstate.training.callbacks.BestEpoch
   monitor: ${callbacks.model_checkpoint.monitor}
   mode: ${callbacks.model_checkpoint.mode}
+  tie_break: ${callbacks.model_checkpoint.tie_break}
 checkpoint_on_interrupt:
   _target_: pedstate.training.callbacks.CheckpointOnInterrupt
   dirpath: ${paths.output_dir}/checkpoints
