@@ -15,6 +15,7 @@ from pathlib import Path
 
 from pedstate.bench import SUITES
 from pedstate.bench.table import exit_code, suite_table
+from pedstate.bench.timing import load_average
 
 
 def main(argv=None) -> int:
@@ -33,7 +34,8 @@ def main(argv=None) -> int:
             continue
         print(f"[bench] {name} ...", file=sys.stderr, flush=True)
         ran = [{"suite": name, **r} for r in suite.run(args.quick)]
-        print(suite_table(name, ran, getattr(suite, "TABLE_COLUMNS", None)) + "\n", flush=True)
+        print(suite_table(name, ran, getattr(suite, "TABLE_COLUMNS", None), getattr(suite, "TABLE_NOTES", None))
+              + "\n", flush=True)
         rows += ran
     out = Path(args.out)
     out.parent.mkdir(parents=True, exist_ok=True)
@@ -45,7 +47,10 @@ def main(argv=None) -> int:
     print(f"[bench] figures written to {out}", file=sys.stderr)
     missed = [r["case"] for r in rows if r.get("met") is False]
     if missed or unavailable:
-        print(f"[bench] targets missed: {missed or 'none'}; suites not run: {list(unavailable) or 'none'}", file=sys.stderr)
+        # a missed target on a shared machine is often its load: say what it was
+        print(f"[bench] targets missed: {missed or 'none'}; suites not run: {list(unavailable) or 'none'}; "
+              f"load average now {load_average():.2f} on {os.cpu_count()} cores (rows measured under load: "
+              f"compare them with a run on a quiet machine)", file=sys.stderr)
     return exit_code(rows, list(unavailable))
 
 

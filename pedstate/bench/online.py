@@ -98,6 +98,10 @@ def flops_per_step(net) -> float:
 
 # The terminal table's columns (the JSON has every figure: CPU time, calls/s, compile time).
 TABLE_COLUMNS = ("case", "us_per_call", "us_per_ped_step", "floor_fraction")
+# What a column means, printed under the table.
+TABLE_NOTES = {"floor_fraction": f"the compute floor's share of the time: the network's FLOPs per step at "
+                                 f"{PEAK_FLOPS / 1e9:.0f} GFLOP/s (one core's matmul peak) / the time measured; "
+                                 "1.0 would be the floor"}
 
 
 def run(quick: bool = False) -> list[dict]:

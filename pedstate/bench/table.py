@@ -28,7 +28,17 @@ def fmt(v) -> str:
     return str(v)
 
 
-def suite_table(name: str, rows: list[dict], columns: tuple[str, ...] | None = None) -> str:
+def suite_table(name: str, rows: list[dict], columns: tuple[str, ...] | None = None,
+                notes: dict[str, str] | None = None) -> str:
+    """The table; ``notes`` {column: what it means} are printed under it for the columns shown.
+
+    >>> print(suite_table("demo", [{"case": "a", "floor": 0.5}], notes={"floor": "share of the peak", "x": "-"}))
+    demo
+    | case | floor |
+    | ---- | ----- |
+    | a    | 0.5   |
+    floor: share of the peak
+    """
     keys = list(dict.fromkeys(k for r in rows for k in r if k != "suite"))
     shared = {k: rows[0][k] for k in keys if k not in ("case", *LAST) and len(rows) > 1
               and all(k in r and r[k] == rows[0][k] for r in rows)}
@@ -38,7 +48,8 @@ def suite_table(name: str, rows: list[dict], columns: tuple[str, ...] | None = N
     widths = [max(len(k), *(len(c[i]) for c in cells)) for i, k in enumerate(cols)]
     line = lambda c: "| " + " | ".join(x.ljust(w) for x, w in zip(c, widths)) + " |"  # noqa: E731
     head = name + (f" ({', '.join(f'{k} {fmt(v)}' for k, v in shared.items())})" if shared else "")
-    return "\n".join([head, line(cols), line(["-" * w for w in widths]), *map(line, cells)])
+    explained = [f"{k}: {v}" for k, v in (notes or {}).items() if k in cols]
+    return "\n".join([head, line(cols), line(["-" * w for w in widths]), *map(line, cells), *explained])
 
 
 def exit_code(rows: list[dict], unavailable: list[str]) -> int:

@@ -35,6 +35,19 @@ def table(header: list[str], rows: list[list[str]]) -> list[str]:
     return [line(header), "|" + "|".join("---" for _ in header) + "|", *map(line, rows)]
 
 
+def spread(rows: list[Row]) -> str:
+    """What a table cell holds: a sample std needs two jobs, so rows of one job show their value alone.
+
+    >>> from types import SimpleNamespace as R
+    >>> spread([R(finished=[1])]), spread([R(finished=[1, 2]), R(finished=[3])])
+    ('one finished job per row: its value, no spread', 'mean ± sample std over seeds and folds (n = finished jobs of the row; one job: its value alone)')
+    """
+    if all(len(r.finished) <= 1 for r in rows):
+        return "one finished job per row: its value, no spread"
+    one = any(len(r.finished) == 1 for r in rows)
+    return "mean ± sample std over seeds and folds (n = finished jobs of the row" + ("; one job: its value alone)" if one else ")")
+
+
 def markdown(sweep_dir: Path, jobs: list[Job], rows: list[Row], shared: dict, plots: list[str],
              split: str = "test") -> str:
     done = sum(j.finished for j in jobs)
@@ -43,8 +56,7 @@ def markdown(sweep_dir: Path, jobs: list[Job], rows: list[Row], shared: dict, pl
     lines = [f"# Sweep report: {sweep_dir.name}", "",
              f"Data: {data}. Jobs: {len(jobs)} ({done} finished, {len(jobs) - done} failed)."
              + (f" Shared overrides: `{' '.join(f'{k}={v}' for k, v in shared.items())}`." if shared else ""),
-             f"{scored}, mean ± sample std over seeds and folds (n = finished jobs of the row; "
-             "walking = positive class).", ""]
+             f"{scored}, {spread(rows)} (walking = positive class).", ""]
     lines += table(["configuration", "finished", "failed", *(name for _, name in METRICS)],
                    [[f"`{r.label}`", str(len(r.finished)), str(r.failed), *(fmt(*r.mean_std(m)) for m, _ in METRICS)]
                     for r in rows])
