@@ -32,6 +32,9 @@ ckpt_path: null
 init_weights: null
 # Score the best checkpoint on the test subset when training ends.
 test: true
+# Fit the best checkpoint's temperature (calibrated P(walking)) on the validation frames after
+# training, before it is tested (pedstate.evaluation.calibrate).
+calibrate: true
 # What a sweeper optimises (returned by the job).
 objective: val/balanced_accuracy
 # Draw plots and extra test metrics into the run dir (and TensorBoard) when training ends.

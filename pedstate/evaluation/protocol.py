@@ -105,9 +105,9 @@ def score_features(net, tracks, batch_size: int = 64) -> dict:
     return array_metrics(p[keep], y[keep].astype(np.int64))
 
 
-def after_training(net, dm, out_dir: Path, writers=(), step: int = 0, plots: bool = True) -> dict:
+def after_training(net, dm, out_dir: Path, writers=(), step: int = 0, plots: bool = True, prefix: str = "test") -> dict:
     """The protocol on a training run's test tracks (already featurised by its datamodule); its
-    figures beyond the frame metrics (which Lightning's test logged) as ``test/`` scalars."""
+    figures beyond the frame metrics (which Lightning's test logged) as ``<prefix>/`` scalars and images."""
     tracks = dm.tracks["test"]
     if not any(np.any(t.labels >= 0) for t in tracks):
         log.warning("no scored test frame: no evaluation")
@@ -115,10 +115,10 @@ def after_training(net, dm, out_dir: Path, writers=(), step: int = 0, plots: boo
     probs = predict_features(net, [t.features for t in tracks], dm.eval_batch_size)
     preds = [TrackPrediction(t.key, t.frames, p, t.labels, t.height, t.occlusion) for t, p in zip(tracks, probs)]
     result = evaluate(preds, out_dir, dm.majority_class, plots=False)
-    log_scalars(writers, evaluation_scalars(result), step)
+    log_scalars(writers, evaluation_scalars(result, prefix), step)
     if plots:
         try:  # a figure must never cost a finished run its metrics.json
-            result["plots"] = write_plots(preds, result, Path(out_dir) / "plots", writers, step)
+            result["plots"] = write_plots(preds, result, Path(out_dir) / "plots", writers, step, prefix=prefix)
         except Exception as err:  # noqa: BLE001 (matplotlib and TensorBoard raise many types)
             log.warning("plots failed, metrics kept: %s: %s", type(err).__name__, err)
             result["plots_error"] = f"{type(err).__name__}: {err}"

@@ -9,7 +9,7 @@ Example:
     ...           "flicker": {"predicted_per_100": 1.5, "truth_per_100": 0.2, "frames": 900},
     ...           "slices": {"height": {"<50px": {"frames": 10.0, "auroc": 0.8}}}}
     >>> evaluation_scalars(result)
-    {'test/ece': 0.06, 'test/latency_median_frames': 5.0, 'test/latency_missed': 1.0, 'test/flicker_per_100': 1.5, 'test/flicker_truth_per_100': 0.2, 'test/slice_height_lt50px/auroc': 0.8}
+    {'test/ece': 0.06, 'test/latency_median_frames': 5.0, 'test/latency_missed': 1.0, 'test/flicker_per_100': 1.5, 'test/flicker_truth_per_100': 0.2, 'test/slice_height_<50px/auroc': 0.8}
 """
 
 from __future__ import annotations
@@ -17,15 +17,6 @@ from __future__ import annotations
 # Counts of the frames scored: in metrics.json, not charts.
 COUNTS = ("frames", "walking_fraction", "undefined")
 SLICE_METRICS = ("balanced_accuracy", "walking_recall", "standing_recall", "auroc")
-
-
-def tag_safe(name: str) -> str:
-    """A slice name as TensorBoard keeps it in a tag (letters, digits, ``-_.`` only).
-
-    >>> [tag_safe(n) for n in ("<50px", "50-100px", ">=200px", "part")]
-    ['lt50px', '50-100px', 'ge200px', 'part']
-    """
-    return name.replace(">=", "ge").replace("<", "lt")
 
 
 def frame_scalars(metrics: dict, prefix: str = "test") -> dict[str, float]:
@@ -52,7 +43,8 @@ def evaluation_scalars(result: dict, prefix: str = "test") -> dict[str, float]:
         out[f"{prefix}/hysteresis_flicker_per_100"] = h["flicker"]["predicted_per_100"]
     for group, by_name in result.get("slices", {}).items():
         for name, m in by_name.items():
-            out |= {f"{prefix}/slice_{group}_{tag_safe(name)}/{k}": m[k] for k in SLICE_METRICS if k in m}
+            # the slice's own name (">=200px"), as metrics.json and the slices figure write it
+            out |= {f"{prefix}/slice_{group}_{name}/{k}": m[k] for k in SLICE_METRICS if k in m}
     return {k: float(v) for k, v in out.items()}
 
 

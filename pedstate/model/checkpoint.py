@@ -40,7 +40,7 @@ def load_checkpoint(path: str | Path, map_location: str = "cpu") -> tuple[Motion
     except (KeyError, TypeError, ValueError) as err:
         raise InputError(path, "hyper_parameters", f"not a network/feature configuration pedstate knows ({err})",
                          "use a checkpoint written by pedstate.train") from None
-    state = {k.removeprefix("net."): v for k, v in ckpt["state_dict"].items() if k.startswith("net.")}
+    state = with_temperature({k.removeprefix("net."): v for k, v in ckpt["state_dict"].items() if k.startswith("net.")})
     try:
         net.load_state_dict(state)
     except RuntimeError as err:  # torch lists every missing, unexpected and mis-shaped tensor
@@ -54,6 +54,19 @@ def load_checkpoint(path: str | Path, map_location: str = "cpu") -> tuple[Motion
     return net.eval(), features, hp
 
 
+def with_temperature(state: dict, prefix: str = "") -> dict:
+    """A network state_dict with ``temperature`` 1.0 (no calibration) added where it has none, as
+    checkpoints written before the net had that buffer do; a non-positive one is refused later.
+
+    >>> float(with_temperature({"head.bias": torch.zeros(2)})["temperature"])
+    1.0
+    """
+    key = prefix + "temperature"
+    if key not in state and any(k.startswith(prefix) for k in state):
+        state = {**state, key: torch.tensor(1.0)}
+    return state
+
+
 def check_finite_weights(net: torch.nn.Module, path) -> None:
     """A network with a NaN or infinite weight predicts NaN (or, on some backends, plausible
     numbers): refuse it by name rather than score with it."""
@@ -62,3 +75,7 @@ def check_finite_weights(net: torch.nn.Module, path) -> None:
             bad = int((~torch.isfinite(tensor)).sum())
             raise InputError(path, f"state_dict net.{name}", f"{bad} non-finite value(s) (NaN or infinite)",
                              "the run diverged or the file is damaged; use an earlier checkpoint of a healthy run")
+    t = getattr(net, "temperature", None)
+    if t is not None and not float(t) > 0:
+        raise InputError(path, "state_dict net.temperature", f"must be > 0, got {float(t)}",
+                         "refit it: python -m pedstate.calibrate ckpt_path=<checkpoint>")

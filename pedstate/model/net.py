@@ -3,6 +3,11 @@
 One set of weights serves two paths: ``forward`` over padded batches (training, batch
 evaluation) and ``step`` one frame at a time with a carried state (online). In eval mode
 both give the same probabilities.
+
+The logits are divided by ``temperature``, a scalar buffer (1.0: none) fitted after training on
+the validation frames (``pedstate.metrics.calibration.fit_temperature``): it is part of the
+state_dict, so every path that loads or traces the net applies it. Dividing both logits by one
+positive number keeps their order: the decision at P(walking) = 0.5 does not move.
 """
 
 from __future__ import annotations
@@ -56,6 +61,11 @@ class MotionStateNet(nn.Module):
         rnn = nn.GRU if cfg.rnn == "gru" else nn.LSTM
         self.rnn = rnn(cfg.embed_dim * len(cfg.group_dims), cfg.hidden_size, cfg.num_layers, batch_first=True)
         self.head = nn.Linear(cfg.hidden_size, cfg.num_classes)
+        self.register_buffer("temperature", torch.tensor(1.0))
+
+    def logits(self, hidden: torch.Tensor) -> torch.Tensor:
+        """The head on the RNN's outputs, calibrated: ``head(hidden) / temperature``."""
+        return self.head(hidden) / self.temperature
 
     def forward(self, features: dict[str, torch.Tensor], mask: torch.Tensor,
                 state: State | None = None) -> tuple[torch.Tensor, State]:
@@ -69,7 +79,7 @@ class MotionStateNet(nn.Module):
             raise KeyError(f"features lack groups {sorted(missing)} this model was trained with")
         x = torch.cat([self.embed[g](features[g], mask) for g in self.embed], dim=-1)
         out, state = self.rnn(self.dropout(x), state)
-        return self.head(out), state
+        return self.logits(out), state
 
     @torch.no_grad()
     def step(self, features: dict[str, torch.Tensor], state: State | None = None) -> tuple[torch.Tensor, State]:

@@ -50,6 +50,9 @@ def export(ckpt_path: str | Path, output: str | Path = "model.onnx", opset: int 
             "outputs": {"p_walking": ["n"], "state_out": ["n", S]},
             "state_layout": "per pedestrian: h of layers 0..L-1, then c of layers 0..L-1 for an LSTM",
             "numpy_weights": npz_path.name,
+            # P(walking) = sigmoid(logit / temperature), fitted on validation frames (1.0: none); the
+            # .onnx graph divides by it and the .npz head weights are divided by it already
+            "temperature": float(net.temperature),
             # what from_export checks: these files belong together (no mix of two exports)
             "sha256": {out.name: file_hash(onnx_tmp), npz_path.name: file_hash(npz_tmp)},
         }

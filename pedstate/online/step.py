@@ -44,7 +44,7 @@ class StepModule(nn.Module):
         h = state.reshape(n, -1, self.layers, self.hidden).permute(1, 2, 0, 3)  # (h|c, L, N, H)
         h0 = (h[0].contiguous(), h[1].contiguous()) if self.lstm else h[0].contiguous()
         out, new = self.net.rnn(e[:, None], h0)
-        logits = self.net.head(out[:, 0])
+        logits = self.net.logits(out[:, 0])  # calibrated: divided by the net's temperature
         new = torch.stack(new) if self.lstm else new[None]
         return torch.softmax(logits, dim=-1)[:, 1], new.permute(2, 0, 1, 3).reshape(n, -1)
 
@@ -67,7 +67,8 @@ class TorchBackend:
 def fold_weights(net: MotionStateNet) -> dict[str, np.ndarray]:
     """Float32 weights for ``NumpyNet``: BatchNorm folded into each group's Linear, the groups as
     one block-diagonal matrix, each RNN layer's gate matmuls fused into one, the head reduced to
-    the walking-minus-standing logit (softmax over two classes is the sigmoid of it)."""
+    the walking-minus-standing logit (softmax over two classes is the sigmoid of it), divided by
+    the net's temperature (so every backend built from these weights is calibrated alike)."""
     cfg, sd = net.config, {k: v.detach().double().numpy() for k, v in net.state_dict().items()}
     E, H = cfg.embed_dim, cfg.hidden_size
     D = sum(cfg.group_dims.values())
@@ -89,8 +90,9 @@ def fold_weights(net: MotionStateNet) -> dict[str, np.ndarray]:
         else:  # LSTM columns i, f, g, o
             w, bias = np.concatenate([wi, wh]), bi + bh
         out[f"rnn_w{l}"], out[f"rnn_b{l}"] = w, bias
-    out["head_w"] = sd["head.weight"][1] - sd["head.weight"][0]
-    out["head_b"] = np.array(sd["head.bias"][1] - sd["head.bias"][0])
+    t = float(sd.get("temperature", 1.0))
+    out["head_w"] = (sd["head.weight"][1] - sd["head.weight"][0]) / t
+    out["head_b"] = np.array(sd["head.bias"][1] - sd["head.bias"][0]) / t
     return {k: np.ascontiguousarray(v, np.float32) for k, v in out.items()}
 
 

@@ -17,13 +17,23 @@ from pedstate.sequences import TrackFeatures, collate
 from pedstate.tracks.track import Track
 
 
-@torch.no_grad()
 def predict_features(net: MotionStateNet, feats: list[dict[str, np.ndarray]], batch_size: int = 64) -> list[np.ndarray]:
     """Walking probabilities (T_i,) for whole feature sequences {group: (T_i, d)}.
 
     Tracks are batched by length (less padding); padding sits at the end of each row, so a
     unidirectional RNN's outputs at real steps never see it.
     """
+    return _per_track(net, feats, batch_size, lambda logits: logits.softmax(-1)[..., 1])
+
+
+def predict_margins(net: MotionStateNet, feats: list[dict[str, np.ndarray]], batch_size: int = 64) -> list[np.ndarray]:
+    """The walking-minus-standing logit (T_i,) of each frame, as ``predict_features`` batches them,
+    divided by the net's temperature as its probabilities are (P(walking) = sigmoid of it)."""
+    return _per_track(net, feats, batch_size, lambda logits: logits[..., 1] - logits[..., 0])
+
+
+@torch.no_grad()
+def _per_track(net: MotionStateNet, feats: list[dict[str, np.ndarray]], batch_size: int, of_logits) -> list[np.ndarray]:
     net.eval()
     device = next(net.parameters()).device
     order = np.argsort([-len(next(iter(f.values()))) for f in feats], kind="stable")
@@ -33,7 +43,7 @@ def predict_features(net: MotionStateNet, feats: list[dict[str, np.ndarray]], ba
         items = [(feats[i], np.zeros(len(next(iter(feats[i].values()))), np.int64)) for i in idx]
         batch = collate(items)
         logits, _ = net({g: x.to(device) for g, x in batch["features"].items()}, batch["mask"].to(device))
-        p = logits.softmax(-1)[..., 1].cpu().numpy()
+        p = of_logits(logits).cpu().numpy()
         for row, i in enumerate(idx):
             out[i] = p[row, : len(items[row][1])].astype(np.float64)
     return out

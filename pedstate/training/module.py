@@ -11,6 +11,7 @@ import torch.nn.functional as F
 from pedstate.metrics import FrameMetrics
 from pedstate.metrics.frame_metrics import majority_baseline
 from pedstate.model import MotionStateNet
+from pedstate.model.checkpoint import with_temperature
 from pedstate.tracks.track import UNKNOWN
 
 # Counts of the frames scored: in metrics.json, not charts (the same at every epoch).
@@ -104,6 +105,10 @@ class MotionStateModule(L.LightningModule):
         checkpoint["torch_rng_state"] = torch.get_rng_state()
 
     def on_load_checkpoint(self, checkpoint: dict) -> None:
+        # checkpoints from before the net's temperature buffer: no calibration (1.0)
+        for key in ("state_dict", "current_model_state"):  # the latter: the averaged-weights callback's
+            if isinstance(checkpoint.get(key), dict):
+                checkpoint[key] = with_temperature(checkpoint[key], "net.")
         if "torch_rng_state" in checkpoint:
             torch.set_rng_state(checkpoint["torch_rng_state"])
 

@@ -20,6 +20,8 @@ from pedstate.atomic import replacing
 from pedstate.data import PoseDataModule
 from pedstate.data.sources import check_poses_for
 from pedstate.errors import DivergedError, InputError
+from pedstate.evaluation.calibrate import calibrate_checkpoint
+from pedstate.evaluation.calibrate import describe as describe_calibration
 from pedstate.evaluation.protocol import after_training as evaluate_after_training
 from pedstate.evaluation.protocol import score_features
 from pedstate.metrics.frame_metrics import defined
@@ -29,7 +31,7 @@ from pedstate.training.checkpoint_io import AtomicCheckpointIO
 from pedstate.training.lifecycle import DIVERGED_LOSS, recorded
 from pedstate.training.module import MotionStateModule
 from pedstate.training.summary import run_summary
-from pedstate.training.tensorboard import end_session, start_session, writers
+from pedstate.training.tensorboard import end_session, results_tag, session_name, start_session, writers
 
 log = logging.getLogger(__name__)
 # Noise that says nothing about the run: a deprecation inside Lightning, and small epochs.
@@ -153,6 +155,7 @@ def train(cfg: DictConfig, overrides: list[str] = ()) -> float | None:
                              "checkpoint's weights, ckpt_path continues its training; pass one")
         # a new run from another run's network (pretrain on one source, fine-tune on another)
         module.net.load_state_dict(check_checkpoint(cfg.init_weights, module).state_dict())
+        module.net.temperature.fill_(1.0)  # trained uncalibrated; fitted again after training
         log.info("initial weights from %s", cfg.init_weights)
     if cfg.ckpt_path and cfg.ckpt_path != "last":
         check_checkpoint(cfg.ckpt_path, module)
@@ -161,7 +164,7 @@ def train(cfg: DictConfig, overrides: list[str] = ()) -> float | None:
     # checkpoints whole or not at all under their names, on any disk (a full one is one message)
     trainer: L.Trainer = instantiate(cfg.trainer, logger=loggers, callbacks=callbacks, plugins=[AtomicCheckpointIO()])
     log.info("run directory: %s", out)
-    start_session(loggers, cfg, overrides)  # the HPARAMS session, open (and shown) while the run trains
+    start_session(loggers, cfg, overrides, name=session_name(out))  # the HPARAMS session, open (and shown) while the run trains
     trainer.fit(module, datamodule=dm, ckpt_path=cfg.ckpt_path, weights_only=True)
     loss = trainer.callback_metrics.get("val/loss")
     if loss is not None and not (math.isfinite(float(loss)) and float(loss) < DIVERGED_LOSS):
@@ -176,6 +179,10 @@ def train(cfg: DictConfig, overrides: list[str] = ()) -> float | None:
                # the last epoch's validation metrics, and every one of the best checkpoint's
                "val": defined(module.last_metrics.get("val", {}) | stage_loss(trainer, "val")),
                "best_val": best_validation(ckpt, dm) if trainer.is_global_zero else {}}
+    if cfg.get("calibrate", True) and best:
+        if trainer.is_global_zero:  # into the best checkpoint, before it is tested and exported
+            metrics["calibration"] = calibrate(best, dm, test=cfg.test)
+        trainer.strategy.barrier()  # the other processes test the checkpoint once it is written
     if cfg.test:
         trainer.test(module, datamodule=dm, ckpt_path=best or None, weights_only=True)
         metrics["tested_checkpoint"] = best or "the last epoch's weights (no best checkpoint was written)"
@@ -183,7 +190,7 @@ def train(cfg: DictConfig, overrides: list[str] = ()) -> float | None:
         metrics["majority_baseline"] = defined(module.test_baseline)
         if trainer.is_global_zero:  # extra test metrics + plots, also to TensorBoard (pedstate.evaluation)
             evaluation = evaluate_after_training(module.net, dm, out, writers(loggers), trainer.global_step,
-                                                 plots=cfg.get("plots", True))
+                                                 plots=cfg.get("plots", True), prefix=results_tag("test"))
             # its frame metrics are "test" and "majority_baseline" above (the same whole tracks)
             metrics["evaluation"] = {k: v for k, v in evaluation.items() if k not in ("metrics", "majority_baseline")}
     if trainer.is_global_zero:
@@ -208,13 +215,30 @@ def best_validation(ckpt, dm) -> dict:
     if not (ckpt and ckpt.best_model_path and ckpt.best_model_score is not None):
         return {}
     name, kept = (ckpt.monitor or "").removeprefix("val/"), float(ckpt.best_model_score)
+    if getattr(ckpt, "tie_break", None) == "val/loss" and ckpt.best_tie_value is not None:
+        kept_loss = {"loss": ckpt.best_tie_value}  # as logged at that epoch (rescoring has no loss)
+    else:
+        kept_loss = {}
     if not dm.tracks.get("val"):
-        return {name: kept}
+        return {name: kept} | kept_loss
     net, _, _ = load_checkpoint(ckpt.best_model_path)
     scores = score_features(net, dm.tracks["val"], dm.eval_batch_size)
     if name in scores and abs(scores[name] - kept) > 1e-4:
         log.warning("best checkpoint rescored on val: %s %.6f, during training %.6f", name, scores[name], kept)
-    return {name: kept} | scores
+    return {name: kept} | scores | kept_loss
+
+
+def calibrate(best: str, dm, test: bool = True) -> dict:
+    """Fit the best checkpoint's temperature on the validation tracks and store it there; {} (and a
+    warning) where the validation frames cannot fit one (none, or one class only)."""
+    try:
+        result = calibrate_checkpoint(best, dm.tracks.get("val") or [], dm.eval_batch_size,
+                                      also={"test": dm.tracks.get("test")} if test else None)
+    except ValueError as err:
+        log.warning("no calibration: %s", err)
+        return {}
+    log.info("calibration: %s", describe_calibration(result))
+    return {"fitted_on": "val"} | {k: v for k, v in result.items() if k != "checkpoint"}
 
 
 def stage_loss(trainer: L.Trainer, stage: str) -> dict:

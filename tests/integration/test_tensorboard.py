@@ -34,6 +34,11 @@ def last(ea: EventAccumulator, tag: str) -> float:
     return ea.Scalars(tag)[-1].value
 
 
+def result(tag: str) -> str:
+    """Where a one-point figure is: ``test/auroc`` -> ``z_results/test/auroc``."""
+    return f"z_results/{tag}"
+
+
 def text(ea: EventAccumulator, name: str) -> str:
     return ea.Tensors(f"{name}/text_summary")[-1].tensor_proto.string_val[0].decode()
 
@@ -74,23 +79,25 @@ def test_one_hparams_session_with_the_config_as_real_types(run, ea, metrics):
     assert info["model.dropout"].differs and not info["model.rnn"].differs  # overridden keys shown first
     assert info["loader.flip"].type == api_pb2.DATA_TYPE_BOOL
     # metrics: the best checkpoint's validation figures first, the test beside them; each a logged scalar
-    names = [m.name.tag for m in experiment.metric_infos]
-    assert names[0] == "best_val/balanced_accuracy" and "test/balanced_accuracy" in names
+    names = [m.display_name for m in experiment.metric_infos]
+    assert names[0] == "best_val/balanced_accuracy" and "test/balanced_accuracy" in names and "best_val/loss" in names
     assert max(i for i, n in enumerate(names) if n.startswith("best_val/")) < names.index("test/balanced_accuracy")
     scalars = set(ea.Tags()["scalars"])
-    assert set(names) <= scalars, set(names) - scalars
-    assert last(ea, "best_val/balanced_accuracy") == pytest.approx(metrics["best_val"]["balanced_accuracy"])
-    assert last(ea, "best_val/epoch") == metrics["best_epoch"]
-    assert last(ea, "test/balanced_accuracy") == pytest.approx(metrics["test"]["balanced_accuracy"], abs=1e-6)
+    assert {m.name.tag for m in experiment.metric_infos} == {result(n) for n in names} <= scalars
+    assert last(ea, result("best_val/balanced_accuracy")) == pytest.approx(metrics["best_val"]["balanced_accuracy"])
+    assert last(ea, result("best_val/loss")) == pytest.approx(metrics["best_val"]["loss"])
+    assert last(ea, result("best_val/epoch")) == metrics["best_epoch"]
+    assert last(ea, result("test/balanced_accuracy")) == pytest.approx(metrics["test"]["balanced_accuracy"], abs=1e-6)
     assert end.status == api_pb2.STATUS_SUCCESS
 
 
 def test_no_step_zero_copies_and_no_constant_series(ea):
     scalars = ea.Tags()["scalars"]
     assert not [t for t in scalars if t.startswith("hparams/")]
-    for flat in ("epoch", "val/frames", "val/walking_fraction", "test/frames", "test/walking_fraction"):
+    for flat in ("epoch", "val/frames", "val/walking_fraction", result("test/frames"), result("test/walking_fraction")):
         assert flat not in scalars, flat
-    for tag in (t for t in scalars if t.startswith(("test/", "best_val/"))):
+    assert not [t for t in scalars if t.startswith(("test/", "best_val/"))]  # gathered under z_results/
+    for tag in (t for t in scalars if t.startswith("z_results/")):
         (point,) = ea.Scalars(tag)  # one figure of the tested network, at the step training ended
         assert point.step > 0, tag
 
@@ -103,7 +110,11 @@ def test_per_epoch_training_curves_and_the_best_epoch(ea, metrics):
     best = [e.value for e in ea.Scalars("val/best_balanced_accuracy")]
     val = [e.value for e in ea.Scalars("val/balanced_accuracy")]
     assert best == pytest.approx([max(val[: i + 1]) for i in range(EPOCHS)])
-    assert last(ea, "val/best_epoch") == metrics["best_epoch"] == val.index(max(val))
+    assert last(ea, "val/best_epoch") == metrics["best_epoch"] and val[metrics["best_epoch"]] == max(val)
+    # train/epoch maps steps to epochs; train/loss_step has a point at every update
+    epochs = ea.Scalars("train/epoch")
+    assert len({e.step for e in epochs}) == len(epochs) and sorted({e.value for e in epochs}) == list(range(EPOCHS))
+    assert len(ea.Scalars("train/loss_step")) == ea.Scalars("train/loss")[-1].step + 1
     factors = [e.value for e in ea.Scalars("train/lr_factor")]
     assert factors[0] < 1.0 and factors == sorted(factors, reverse=True) and len(set(factors)) == EPOCHS
     assert last(ea, "train/lr") == pytest.approx(1e-3 * factors[-1])
@@ -111,17 +122,76 @@ def test_per_epoch_training_curves_and_the_best_epoch(ea, metrics):
 
 def test_evaluation_figures_are_test_scalars(ea, metrics):
     ev = metrics["evaluation"]
-    assert last(ea, "test/ece") == pytest.approx(ev["ece"])
-    assert last(ea, "test/flicker_per_100") == pytest.approx(ev["flicker"]["predicted_per_100"])
-    assert last(ea, "test/latency_missed") == ev["transition_latency_frames"]["missed"]
+    assert last(ea, result("test/ece")) == pytest.approx(ev["ece"])
+    assert last(ea, result("test/flicker_per_100")) == pytest.approx(ev["flicker"]["predicted_per_100"])
+    assert last(ea, result("test/latency_missed")) == ev["transition_latency_frames"]["missed"]
     if "median" in ev["transition_latency_frames"]:
-        assert last(ea, "test/latency_median_frames") == ev["transition_latency_frames"]["median"]
-    assert last(ea, "test/standing_average_precision") == pytest.approx(metrics["test"]["standing_average_precision"])
-    assert last(ea, "test/loss") == pytest.approx(metrics["test"]["loss"])
-    for name, m in ev["slices"]["occlusion"].items():
-        assert last(ea, f"test/slice_occlusion_{name}/walking_recall") == pytest.approx(m["walking_recall"])
-    assert {"test/confusion_matrix", "test/pr_curve", "test/reliability", "test/timelines",
-            "test/slices"} <= set(ea.Tags()["images"])
+        assert last(ea, result("test/latency_median_frames")) == ev["transition_latency_frames"]["median"]
+    assert last(ea, result("test/standing_average_precision")) == \
+        pytest.approx(metrics["test"]["standing_average_precision"])
+    assert last(ea, result("test/loss")) == pytest.approx(metrics["test"]["loss"])
+    for group in ("occlusion", "height"):  # the slices' own names (">=200px"), as metrics.json has them
+        for name, m in ((n, m) for n, m in ev["slices"][group].items() if "walking_recall" in m):
+            assert last(ea, result(f"test/slice_{group}_{name}/walking_recall")) == pytest.approx(m["walking_recall"])
+    assert {result(f"test/{n}") for n in ("confusion_matrix", "pr_curve", "reliability", "timelines", "slices")} \
+        <= set(ea.Tags()["images"])
+
+
+def test_time_series_opens_on_the_curves(ea):
+    """TensorBoard's TIME SERIES groups cards by the tag's first segment, sorted as its frontend sorts
+    (digits and "/" before other characters, else by character), and opens the first two groups."""
+    def key(tag):  # the frontend's compare for tags without digits: "/" first, then by character
+        return [(0, c) if c == "/" else (1, c) for c in tag]
+
+    tags = [*ea.Tags()["scalars"], *ea.Tags()["images"]]
+    groups = list(dict.fromkeys(t.split("/", 1)[0] for t in sorted(tags, key=key)))
+    assert groups == ["train", "val", "z_results"]
+
+
+def test_custom_scalars_put_train_beside_val(ea):
+    from tensorboard.plugins.custom_scalar import layout_pb2, metadata as cs_metadata
+
+    (event,) = ea.Tensors(cs_metadata.CONFIG_SUMMARY_TAG)
+    layout = layout_pb2.Layout.FromString(event.tensor_proto.string_val[0])
+    charts = {c.title: list(c.multiline.tag) for cat in layout.category for c in cat.chart}
+    scalars = ea.Tags()["scalars"]
+    import re
+    for title, (train_tag, val_tag) in {"loss": ("train/loss", "val/loss"),
+                                        "balanced accuracy": ("train/balanced_accuracy", "val/balanced_accuracy")}.items():
+        shown = {t for t in scalars if any(re.search(rx, t) for rx in charts[title])}
+        assert shown == {train_tag, val_tag}, (title, shown)
+
+
+def test_hparams_rows_carry_their_run_names_and_settings_only(run, ea):
+    experiment, start, _ = hparams(ea)
+    assert start.group_name == run.name  # the Trial ID column: the run directory
+    names = [h.name for h in experiment.hparam_infos]
+    assert not [n for n in names if n.rsplit(".", 1)[-1] in ("_target_", "_partial_", "_convert_")]
+    assert not [n for n in names if n.startswith(("paths.", "module.net.", "module.optimizer."))]
+    assert not [n for n in names if isinstance(start.hparams[n].string_value, str)
+                and start.hparams[n].string_value.startswith("/")]  # no absolute paths
+    assert "model.hidden_size" in names and "optimizer.lr" in names and "data.library_fraction" not in names
+    assert names[0] == "overrides" and names.index("seed") < names.index("model.rnn") < names.index("optimizer.lr") \
+        < names.index("loader.batch_size")
+
+
+def test_ties_go_to_the_lower_validation_loss(ea, metrics):
+    ba = [e.value for e in ea.Scalars("val/balanced_accuracy")]
+    loss = [e.value for e in ea.Scalars("val/loss")]
+    tied = [i for i, v in enumerate(ba) if v == max(ba)]
+    assert metrics["best_epoch"] == min(tied, key=lambda i: (loss[i], -i))
+
+
+def test_calibration_fitted_on_val_is_in_the_checkpoint_and_metrics(run, ea, metrics):
+    import torch
+
+    cal = metrics["calibration"]
+    ckpt = torch.load(metrics["best_checkpoint"], map_location="cpu", weights_only=True)
+    assert float(ckpt["state_dict"]["net.temperature"]) == pytest.approx(cal["temperature"])
+    assert cal["nll_after"] <= cal["nll_before"] + 1e-9  # the fit's own objective, on val
+    assert cal["test"]["ece_after"] == pytest.approx(metrics["evaluation"]["ece"], abs=1e-6)  # the test is calibrated
+    assert last(ea, result("calibration/temperature")) == pytest.approx(cal["temperature"])
+    assert "| calibration/temperature |" in text(ea, "results")
 
 
 def test_config_and_summary_text(run, ea, metrics):
@@ -156,7 +226,7 @@ def test_evaluate_run_shows_the_same_figures(run, metrics, tmp_path):
     run_cli("pedstate.evaluate", f"ckpt_path={metrics['best_checkpoint']}", f"hydra.run.dir={tmp_path}/ev",
             cache=run.parent / "cache")
     ev = events(tmp_path / "ev" / "tensorboard")
-    assert set(ev.Tags()["images"]) == set(events(run / "tensorboard").Tags()["images"])
+    assert {t.removeprefix("z_results/") for t in events(run / "tensorboard").Tags()["images"]} == set(ev.Tags()["images"])
     assert last(ev, "test/balanced_accuracy") == pytest.approx(metrics["test"]["balanced_accuracy"], abs=1e-5)
     assert last(ev, "test/ece") == pytest.approx(metrics["evaluation"]["ece"], abs=1e-6)
     assert "checkpoint" in text(ev, "evaluation")
@@ -189,12 +259,13 @@ def test_a_sweeps_jobs_are_hparams_sessions(run, tmp_path):
             f"hydra.sweep.dir={sweep}", cache=run.parent / "cache")
     groups = session_groups(sweep)
     assert sorted(s["name"] for g in groups for s in g["sessions"]) == ["0/tensorboard", "1/tensorboard"]
+    assert sorted(g["name"] for g in groups) == [f"{sweep.name}/0", f"{sweep.name}/1"]  # the Trial ID: sweep/job
     assert sorted(g["hparams"]["model.hidden_size"] for g in groups) == [16, 32]
     for g in groups:
         job = json.loads((sweep / g["sessions"][0]["name"].split("/")[0] / "metrics.json").read_text())
         values = {v["name"]["tag"]: v["value"] for v in g["metricValues"]}
-        assert values["best_val/balanced_accuracy"] == pytest.approx(job["best_val"]["balanced_accuracy"])
-        assert values["test/balanced_accuracy"] == pytest.approx(job["test"]["balanced_accuracy"], abs=1e-6)
+        assert values[result("best_val/balanced_accuracy")] == pytest.approx(job["best_val"]["balanced_accuracy"])
+        assert values[result("test/balanced_accuracy")] == pytest.approx(job["test"]["balanced_accuracy"], abs=1e-6)
 
 
 def test_evaluation_scalars_go_to_writers_or_lightning_loggers(tmp_path):
