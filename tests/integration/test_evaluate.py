@@ -50,7 +50,7 @@ def test_training_run_logs_figures_to_tensorboard(trained):
     tags = set()
     for events in (run / "tensorboard").glob("events.out.tfevents.*"):
         tags |= set(EventAccumulator(str(events)).Reload().Tags()["images"])
-    assert {"test/confusion_matrix", "test/pr_curve", "test/reliability", "test/timelines", "test/slices"} <= tags
+    assert {f"z_results/test/{n}" for n in ("confusion_matrix", "pr_curve", "reliability", "timelines", "slices")} <= tags
     status = json.loads((run / "status.json").read_text())
     assert status["status"] == "completed"
 
@@ -60,3 +60,22 @@ def test_evaluate_cli_makes_its_own_run_directory(trained, tmp_path):
     run_cli("pedstate.evaluate", f"ckpt_path={ckpt}", "plots=false", cache=trained / "cache", cwd=tmp_path)
     (run,) = (tmp_path / "outputs" / "evaluate" / "runs").iterdir()
     assert ":" not in run.name and json.loads((run / "metrics.json").read_text())["metrics"]["frames"] > 0
+
+
+def test_calibrate_cli_refits_a_checkpoint_on_its_runs_validation_frames(trained, tmp_path):
+    """``python -m pedstate.calibrate`` on a run's best checkpoint (already calibrated by the run):
+    the same validation frames give the same temperature, written to ``output``; the source is kept."""
+    import torch
+
+    metrics = json.loads((trained / "run" / "metrics.json").read_text())
+    ckpt, out = Path(metrics["best_checkpoint"]), tmp_path / "calibrated.ckpt"
+    before = ckpt.read_bytes()
+    run_cli("pedstate.calibrate", f"ckpt_path={ckpt}", f"output={out}", f"hydra.run.dir={tmp_path}/cal",
+            cache=trained / "cache")
+    cal = json.loads((tmp_path / "cal" / "metrics.json").read_text())
+    assert cal["temperature"] == pytest.approx(metrics["calibration"]["temperature"], rel=1e-3)
+    assert cal["frames"] == metrics["calibration"]["frames"] and cal["test"]["frames"] == metrics["test"]["frames"]
+    assert cal["nll_after"] <= cal["nll_before"] + 1e-9
+    state = torch.load(out, map_location="cpu", weights_only=True)["state_dict"]
+    assert float(state["net.temperature"]) == pytest.approx(cal["temperature"])
+    assert ckpt.read_bytes() == before

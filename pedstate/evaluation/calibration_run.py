@@ -1,0 +1,68 @@
+"""``python -m pedstate.calibrate``: a checkpoint + its data's validation subset -> the checkpoint
+with its temperature fitted, and metrics.json with the calibration error before and after."""
+
+from __future__ import annotations
+
+import json
+import logging
+from pathlib import Path
+
+from hydra.utils import instantiate
+from omegaconf import DictConfig, OmegaConf
+
+from pedstate.atomic import replacing
+from pedstate.data.sources import check_poses_for
+from pedstate.errors import InputError
+from pedstate.evaluation.calibrate import calibrate_checkpoint, describe
+from pedstate.evaluation.run import data_config
+from pedstate.model.checkpoint import load_checkpoint
+from pedstate.run_config import trusted_run_config
+from pedstate.sequences import TrackFeatures
+
+log = logging.getLogger(__name__)
+
+
+def checkpoint_data(cfg: DictConfig) -> DictConfig:
+    """``data=`` as given; else the data of the config.yaml beside the checkpoint (the shipped
+    model's layout), else of its training run's (``<run>/checkpoints/x.ckpt`` -> ``<run>/config.yaml``)."""
+    beside = Path(cfg.ckpt_path).resolve().parent / "config.yaml"
+    if cfg.get("data") is None and beside.is_file():
+        saved = trusted_run_config(beside, fix="pass data=... on the command line instead of the checkpoint's own",
+                                   here={"paths.cache_dir": cfg.paths.cache_dir})
+        if saved.get("data") is not None:
+            log.info("data: as in %s", beside)
+            return saved.data
+    return data_config(cfg)
+
+
+def calibrate_from_config(cfg: DictConfig) -> float:
+    """Fit, write ``cfg.output``, and this run's metrics.json; returns the temperature."""
+    if not cfg.ckpt_path:
+        from pedstate.locations import pretrained_checkpoint
+
+        cfg.ckpt_path = str(pretrained_checkpoint())
+    _, features, _ = load_checkpoint(cfg.ckpt_path)  # refuses a broken checkpoint before any data is built
+    data = checkpoint_data(cfg)
+    source = instantiate(data)
+    check_poses_for(source, features)
+    subsets = source.load()
+    if cfg.subset not in subsets:
+        raise InputError(cfg.ckpt_path, "subset", f"data has no subset {cfg.subset!r}", f"choose from {sorted(subsets)}")
+    featurised = lambda name: [TrackFeatures.of(t, features, flip=False) for t in subsets[name]]  # noqa: E731
+    also = {name: featurised(name) for name in cfg.get("report_on") or () if name in subsets and name != cfg.subset}
+    try:
+        result = calibrate_checkpoint(cfg.ckpt_path, featurised(cfg.subset), cfg.batch_size, also, cfg.output)
+    except ValueError as err:  # one class only, or no labelled frame
+        raise InputError(cfg.ckpt_path, "subset", f"{cfg.subset}: {err}", "pass a subset with walking and standing "
+                         "frames (subset=val) or other data (data=...)") from None
+    out = Path(cfg.paths.output_dir)
+    metrics = {"checkpoint": str(Path(cfg.ckpt_path).resolve()), "output": str(Path(cfg.output).resolve()),
+               "data": OmegaConf.to_container(data, resolve=True), "fitted_on": cfg.subset,
+               **{k: v for k, v in result.items() if k != "checkpoint"}}
+    with replacing(out / "metrics.json") as (tmp,):
+        tmp.write_text(json.dumps(metrics, indent=2))
+    log.info("calibration: %s", describe(result, cfg.subset))
+    log.info("wrote %s; export it again to carry the temperature: python -m pedstate.export ckpt_path=%s "
+             "output=<dir>/model.onnx", cfg.output, cfg.output)
+    log.info("metrics: %s", out / "metrics.json")
+    return result["temperature"]
