@@ -7,6 +7,7 @@ from functools import partial
 import lightning as L
 import torch
 import torch.nn.functional as F
+from lightning.pytorch.trainer.states import TrainerFn
 
 from pedstate.metrics import FrameMetrics
 from pedstate.metrics.frame_metrics import majority_baseline
@@ -105,10 +106,15 @@ class MotionStateModule(L.LightningModule):
         checkpoint["torch_rng_state"] = torch.get_rng_state()
 
     def on_load_checkpoint(self, checkpoint: dict) -> None:
-        # checkpoints from before the net's temperature buffer: no calibration (1.0)
+        # checkpoints from before the net's temperature buffer: no calibration (1.0); and a fit
+        # (a resumed run) trains uncalibrated, as the run it continues did: the fit comes after it
+        trainer = getattr(self, "_trainer", None)
+        fitting = trainer is not None and trainer.state.fn == TrainerFn.FITTING
         for key in ("state_dict", "current_model_state"):  # the latter: the averaged-weights callback's
             if isinstance(checkpoint.get(key), dict):
                 checkpoint[key] = with_temperature(checkpoint[key], "net.")
+                if fitting:
+                    checkpoint[key]["net.temperature"] = torch.tensor(1.0)
         if "torch_rng_state" in checkpoint:
             torch.set_rng_state(checkpoint["torch_rng_state"])
 

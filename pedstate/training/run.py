@@ -182,6 +182,9 @@ def train(cfg: DictConfig, overrides: list[str] = ()) -> float | None:
     if cfg.get("calibrate", True) and best:
         if trainer.is_global_zero:  # into the best checkpoint, before it is tested and exported
             metrics["calibration"] = calibrate(best, dm, test=cfg.test)
+            last = out / "checkpoints" / "last.ckpt"  # exported too: its own weights, its own fit
+            if metrics["calibration"] and last.is_file() and last.resolve() != Path(best).resolve():
+                metrics["calibration"]["last_checkpoint_temperature"] = calibrate(last, dm, test=False).get("temperature")
         trainer.strategy.barrier()  # the other processes test the checkpoint once it is written
     if cfg.test:
         trainer.test(module, datamodule=dm, ckpt_path=best or None, weights_only=True)
@@ -228,16 +231,17 @@ def best_validation(ckpt, dm) -> dict:
     return {name: kept} | scores | kept_loss
 
 
-def calibrate(best: str, dm, test: bool = True) -> dict:
-    """Fit the best checkpoint's temperature on the validation tracks and store it there; {} (and a
-    warning) where the validation frames cannot fit one (none, or one class only)."""
+def calibrate(ckpt: str | Path, dm, test: bool = True) -> dict:
+    """Fit a checkpoint's temperature on the validation tracks and store it there (a resumed run
+    trains from its last.ckpt at temperature 1.0: ``MotionStateModule.on_load_checkpoint``); {}
+    (and a warning) where the validation frames cannot fit one (none, or one class only)."""
     try:
-        result = calibrate_checkpoint(best, dm.tracks.get("val") or [], dm.eval_batch_size,
+        result = calibrate_checkpoint(ckpt, dm.tracks.get("val") or [], dm.eval_batch_size,
                                       also={"test": dm.tracks.get("test")} if test else None)
     except ValueError as err:
         log.warning("no calibration: %s", err)
         return {}
-    log.info("calibration: %s", describe_calibration(result))
+    log.info("calibration of %s: %s", Path(ckpt).name, describe_calibration(result))
     return {"fitted_on": "val"} | {k: v for k, v in result.items() if k != "checkpoint"}
 
 

@@ -280,3 +280,26 @@ def test_evaluation_scalars_go_to_writers_or_lightning_loggers(tmp_path):
     for d in (tmp_path / "logger", tmp_path / "writer"):
         (point,) = events(d).Scalars("test/ece")
         assert (point.step, point.value) == (7, 0.25)
+
+
+def test_the_last_checkpoint_is_calibrated_too_and_a_resumed_fit_trains_uncalibrated(run, metrics):
+    """last.ckpt (exported as often as the best) carries its own fitted temperature; a fit that
+    restores it trains at 1.0, as the run it continues did."""
+    import torch
+
+    from pedstate.training.module import MotionStateModule
+
+    last = torch.load(run / "checkpoints" / "last.ckpt", map_location="cpu", weights_only=True)
+    t = float(last["state_dict"]["net.temperature"])
+    if Path(metrics["best_checkpoint"]).name != "last.ckpt":
+        assert t == pytest.approx(metrics["calibration"]["last_checkpoint_temperature"]) and t != 1.0
+
+    class Fitting:
+        class state:
+            from lightning.pytorch.trainer.states import TrainerFn
+            fn = TrainerFn.FITTING
+
+    module = object.__new__(MotionStateModule)
+    module.__dict__["_trainer"] = Fitting
+    module.on_load_checkpoint(last)
+    assert float(last["state_dict"]["net.temperature"]) == 1.0

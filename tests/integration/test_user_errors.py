@@ -16,6 +16,7 @@ MISTAKES = {  # command -> (its arguments with one mistake, what the message mus
     "pedstate.predict": (["input={tmp}/no_poses", "output={tmp}/preds.csv", RUN], "no_poses: input: not found"),
     "pedstate.export": (["ckpt_path={tmp}/missing.ckpt", "output={tmp}/model.onnx", RUN], "missing.ckpt"),
     "pedstate.report": (["{tmp}/no_sweep"], "no_sweep: sweep_dir: no such directory"),
+    "pedstate.calibrate": (["ckpt_path={tmp}/missing.ckpt", "output={tmp}/c.ckpt", RUN], "missing.ckpt"),
 }
 
 
