@@ -83,8 +83,19 @@ class TensorBoardLogger(LightningTensorBoardLogger):
 def flat_config(cfg: DictConfig) -> dict[str, bool | int | float | str]:
     """The config's settings as ``{"a.b": value}``: numbers, bools and strings as they are, lists
     joined by commas, None as "null" (the types TensorBoard's hparams accept); without Hydra's
-    instantiation keys, ``paths.*`` and interpolated values (copies of other keys, and paths)."""
+    instantiation keys, ``paths.*``, and copies of other keys and paths: interpolated values, and
+    in a config saved resolved (a resumed run's) a group equal to one before it and a text under
+    one of ``paths.*``.
+
+    >>> flat_config(OmegaConf.create({"model": {"rnn": "gru"}, "module": {"net": {"rnn": "gru"}},
+    ...                               "paths": {"cache_dir": "/c"}, "data": {"cache_dir": "/c/x", "n": 2}}))
+    {'model.rnn': 'gru', 'data.n': 2}
+    """
     out: dict[str, bool | int | float | str] = {}
+    seen: list[DictConfig] = []  # the groups walked so far: a later equal one is a copy
+    paths = cfg.get("paths") if not OmegaConf.is_interpolation(cfg, "paths") else None
+    roots = tuple(str(v) for v in (paths.values() if isinstance(paths, DictConfig) else ())
+                  if isinstance(v, str) and v.startswith("/"))
 
     def walk(prefix: str, node) -> None:
         for k in node.keys():
@@ -93,10 +104,15 @@ def flat_config(cfg: DictConfig) -> dict[str, bool | int | float | str]:
                 continue
             value = node[k]
             if isinstance(value, DictConfig):
+                if any(value == v for v in seen):
+                    continue  # module.net: the model group again
+                seen.append(value)
                 walk(key + ".", value)
                 continue
             if isinstance(value, ListConfig):
                 value = ",".join(str(v) for v in OmegaConf.to_container(value, resolve=True))
+            if isinstance(value, str) and roots and value.startswith(roots):
+                continue  # a path under the run or cache directory
             out[key] = "null" if value is None else value if isinstance(value, (bool, int, float, str)) else str(value)
 
     walk("", cfg)
