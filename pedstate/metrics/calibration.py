@@ -69,5 +69,5 @@ def fit_temperature(margin: np.ndarray, y: np.ndarray) -> float:
         raise ValueError("fitting a temperature needs frames of both classes, one logit per label")
     lo, hi = np.log(TEMPERATURE_RANGE)
     res = minimize_scalar(lambda s: nll(margin, y, np.exp(s)), bounds=(lo, hi), method="bounded",
-                          options={"xatol": 1e-4})
+                          options={"xatol": 1e-8})  # fine: a refit of a calibrated net gives the same T
     return float(np.exp(res.x))
