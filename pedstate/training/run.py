@@ -238,7 +238,9 @@ def calibrate(ckpt: str | Path, dm, test: bool = True) -> dict:
     try:
         result = calibrate_checkpoint(ckpt, dm.tracks.get("val") or [], dm.eval_batch_size,
                                       also={"test": dm.tracks.get("test")} if test else None)
-    except ValueError as err:
+    except InputError:  # a full disk, an unreadable checkpoint: the run's error, not a missing fit
+        raise
+    except ValueError as err:  # the validation frames hold one class only, or none
         log.warning("no calibration: %s", err)
         return {}
     log.info("calibration of %s: %s", Path(ckpt).name, describe_calibration(result))
