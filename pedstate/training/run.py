@@ -155,7 +155,8 @@ def train(cfg: DictConfig, overrides: list[str] = ()) -> float | None:
                              "checkpoint's weights, ckpt_path continues its training; pass one")
         # a new run from another run's network (pretrain on one source, fine-tune on another)
         module.net.load_state_dict(check_checkpoint(cfg.init_weights, module).state_dict())
-        module.net.temperature.fill_(1.0)  # trained uncalibrated; fitted again after training
+        if cfg.trainer.max_epochs:  # trained uncalibrated, fitted again after training; 0 epochs tests it as it is
+            module.net.temperature.fill_(1.0)
         log.info("initial weights from %s", cfg.init_weights)
     if cfg.ckpt_path and cfg.ckpt_path != "last":
         check_checkpoint(cfg.ckpt_path, module)
