@@ -46,7 +46,8 @@ def scores(margin: np.ndarray, y: np.ndarray, temperature: float) -> dict:
     """NLL and ECE at T = 1 (before) and at ``temperature`` (after)."""
     p = lambda t: 1.0 / (1.0 + np.exp(-margin / t))  # noqa: E731
     return {"frames": len(y), "nll_before": nll(margin, y), "nll_after": nll(margin, y, temperature),
-            "ece_before": expected_calibration_error(p(1.0), y), "ece_after": expected_calibration_error(p(temperature), y)}
+            "ece_before": expected_calibration_error(p(1.0), y),
+            "ece_after": expected_calibration_error(p(temperature), y)}
 
 
 def calibrate_net(net, feats, labels, batch_size: int = 64, also: dict | None = None) -> dict:

@@ -47,7 +47,8 @@ def calibrate_from_config(cfg: DictConfig) -> float:
     check_poses_for(source, features)
     subsets = source.load()
     if cfg.subset not in subsets:
-        raise InputError(cfg.ckpt_path, "subset", f"data has no subset {cfg.subset!r}", f"choose from {sorted(subsets)}")
+        raise InputError(cfg.ckpt_path, "subset", f"data has no subset {cfg.subset!r}",
+                         f"choose from {sorted(subsets)}")
     featurised = lambda name: [TrackFeatures.of(t, features, flip=False) for t in subsets[name]]  # noqa: E731
     also = {name: featurised(name) for name in cfg.get("report_on") or () if name in subsets and name != cfg.subset}
     try:

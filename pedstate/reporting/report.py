@@ -45,7 +45,8 @@ def spread(rows: list[Row]) -> str:
     if all(len(r.finished) <= 1 for r in rows):
         return "one finished job per row: its value, no spread"
     one = any(len(r.finished) == 1 for r in rows)
-    return "mean ± sample std over seeds and folds (n = finished jobs of the row" + ("; one job: its value alone)" if one else ")")
+    return ("mean ± sample std over seeds and folds (n = finished jobs of the row"
+            + ("; one job: its value alone)" if one else ")"))
 
 
 def markdown(sweep_dir: Path, jobs: list[Job], rows: list[Row], shared: dict, plots: list[str],

@@ -165,7 +165,8 @@ def train(cfg: DictConfig, overrides: list[str] = ()) -> float | None:
     # checkpoints whole or not at all under their names, on any disk (a full one is one message)
     trainer: L.Trainer = instantiate(cfg.trainer, logger=loggers, callbacks=callbacks, plugins=[AtomicCheckpointIO()])
     log.info("run directory: %s", out)
-    start_session(loggers, cfg, overrides, name=session_name(out))  # the HPARAMS session, open (and shown) while the run trains
+    # the HPARAMS session, open (and shown) while the run trains
+    start_session(loggers, cfg, overrides, name=session_name(out))
     trainer.fit(module, datamodule=dm, ckpt_path=cfg.ckpt_path, weights_only=True)
     loss = trainer.callback_metrics.get("val/loss")
     if loss is not None and not (math.isfinite(float(loss)) and float(loss) < DIVERGED_LOSS):
@@ -185,7 +186,8 @@ def train(cfg: DictConfig, overrides: list[str] = ()) -> float | None:
             metrics["calibration"] = calibrate(best, dm, test=cfg.test)
             last = out / "checkpoints" / "last.ckpt"  # exported too: its own weights, its own fit
             if metrics["calibration"] and last.is_file() and last.resolve() != Path(best).resolve():
-                metrics["calibration"]["last_checkpoint_temperature"] = calibrate(last, dm, test=False).get("temperature")
+                last_fit = calibrate(last, dm, test=False)
+                metrics["calibration"]["last_checkpoint_temperature"] = last_fit.get("temperature")
         trainer.strategy.barrier()  # the other processes test the checkpoint once it is written
     if cfg.test:
         trainer.test(module, datamodule=dm, ckpt_path=best or None, weights_only=True)

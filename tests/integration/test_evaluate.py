@@ -50,7 +50,8 @@ def test_training_run_logs_figures_to_tensorboard(trained):
     tags = set()
     for events in (run / "tensorboard").glob("events.out.tfevents.*"):
         tags |= set(EventAccumulator(str(events)).Reload().Tags()["images"])
-    assert {f"z_results/test/{n}" for n in ("confusion_matrix", "pr_curve", "reliability", "timelines", "slices")} <= tags
+    figures = ("confusion_matrix", "pr_curve", "reliability", "timelines", "slices")
+    assert {f"z_results/test/{n}" for n in figures} <= tags
     status = json.loads((run / "status.json").read_text())
     assert status["status"] == "completed"
 

@@ -156,8 +156,9 @@ def test_custom_scalars_put_train_beside_val(ea):
     charts = {c.title: list(c.multiline.tag) for cat in layout.category for c in cat.chart}
     scalars = ea.Tags()["scalars"]
     import re
-    for title, (train_tag, val_tag) in {"loss": ("train/loss", "val/loss"),
-                                        "balanced accuracy": ("train/balanced_accuracy", "val/balanced_accuracy")}.items():
+    pairs = {"loss": ("train/loss", "val/loss"),
+             "balanced accuracy": ("train/balanced_accuracy", "val/balanced_accuracy")}
+    for title, (train_tag, val_tag) in pairs.items():
         shown = {t for t in scalars if any(re.search(rx, t) for rx in charts[title])}
         assert shown == {train_tag, val_tag}, (title, shown)
 
@@ -226,7 +227,8 @@ def test_evaluate_run_shows_the_same_figures(run, metrics, tmp_path):
     run_cli("pedstate.evaluate", f"ckpt_path={metrics['best_checkpoint']}", f"hydra.run.dir={tmp_path}/ev",
             cache=run.parent / "cache")
     ev = events(tmp_path / "ev" / "tensorboard")
-    assert {t.removeprefix("z_results/") for t in events(run / "tensorboard").Tags()["images"]} == set(ev.Tags()["images"])
+    trained = events(run / "tensorboard").Tags()["images"]
+    assert {t.removeprefix("z_results/") for t in trained} == set(ev.Tags()["images"])
     assert last(ev, "test/balanced_accuracy") == pytest.approx(metrics["test"]["balanced_accuracy"], abs=1e-5)
     assert last(ev, "test/ece") == pytest.approx(metrics["evaluation"]["ece"], abs=1e-6)
     assert "checkpoint" in text(ev, "evaluation")
@@ -294,12 +296,11 @@ def test_the_last_checkpoint_is_calibrated_too_and_a_resumed_fit_trains_uncalibr
     if Path(metrics["best_checkpoint"]).name != "last.ckpt":
         assert t == pytest.approx(metrics["calibration"]["last_checkpoint_temperature"]) and t != 1.0
 
-    class Fitting:
-        class state:
-            from lightning.pytorch.trainer.states import TrainerFn
-            fn = TrainerFn.FITTING
+    from types import SimpleNamespace
 
-    module = object.__new__(MotionStateModule)
-    module.__dict__["_trainer"] = Fitting
+    from lightning.pytorch.trainer.states import TrainerFn
+
+    module = object.__new__(MotionStateModule)  # only its checkpoint hook runs: no network needed
+    module.__dict__["_trainer"] = SimpleNamespace(state=SimpleNamespace(fn=TrainerFn.FITTING))
     module.on_load_checkpoint(last)
     assert float(last["state_dict"]["net.temperature"]) == 1.0
