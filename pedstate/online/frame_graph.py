@@ -98,7 +98,6 @@ class FoldedStep(nn.Module):
         self.dims = list(net.config.group_dims.values())
         self.layers, self.hidden = net.config.num_layers, net.config.hidden_size
         self.lstm = net.config.rnn == "lstm"
-        self.temperature = float(getattr(net, "temperature", 1.0))  # calibration: the logit / T; 1.0 = none
         H = self.hidden
         for l in range(self.layers):
             if not self.lstm:  # two products: the fused GRU matrix's two zero blocks are a quarter of its FLOPs
@@ -133,7 +132,7 @@ class FoldedStep(nn.Module):
                 cs.append(c)
             hs.append(h)
             inp = h
-        logit = (inp @ self.head_w + self.head_b) / self.temperature
+        logit = inp @ self.head_w + self.head_b  # the folded head is divided by the temperature already
         return torch.sigmoid(logit), torch.cat(hs + cs, dim=1)
 
 

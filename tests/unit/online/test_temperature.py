@@ -72,7 +72,6 @@ def test_batch_forward_and_step_agree_with_a_temperature():
 def test_the_export_carries_the_temperature(tmp_path):
     pytest.importorskip("onnxruntime")
     from pedstate.online.export import export
-    from pedstate.online.onnx_net import OnnxNet
 
     ckpt = save_checkpoint(tmp_path / "model.ckpt", CONFIGS["all"])
     write_temperature(ckpt, T)
@@ -80,10 +79,11 @@ def test_the_export_carries_the_temperature(tmp_path):
     assert float(net.temperature) == T
     meta = export(ckpt, tmp_path / "out" / "model.onnx")
     assert meta["temperature"] == T and json.loads((tmp_path / "out" / "model.json").read_text())["temperature"] == T
+    # the frame graph was streamed against the torch estimator (with T) by the export's own check
+    assert meta["check"]["onnx"] <= 1e-5
     x, s = inputs(net)
     ref, _ = TorchBackend(net).step(x, s)
-    for b in (OnnxNet(tmp_path / "out" / "model.onnx"), NumpyNet.load(tmp_path / "out" / "model.npz")):
-        np.testing.assert_allclose(b.step(x, s.copy())[0], ref, atol=1e-5)
+    np.testing.assert_allclose(NumpyNet.load(tmp_path / "out" / "model.npz").step(x, s.copy())[0], ref, atol=1e-5)
     net.temperature.fill_(1.0)
     assert np.abs(TorchBackend(net).step(x, s)[0] - ref).max() > 1e-3  # the files hold T, not 1.0
 
