@@ -228,7 +228,9 @@ def test_evaluate_run_shows_the_same_figures(run, metrics, tmp_path):
             cache=run.parent / "cache")
     ev = events(tmp_path / "ev" / "tensorboard")
     trained = events(run / "tensorboard").Tags()["images"]
-    assert {t.removeprefix("z_results/") for t in trained} == set(ev.Tags()["images"])
+    figures = {t for t in ev.Tags()["images"] if not t.startswith("worst_clips/")}
+    assert {t.removeprefix("z_results/") for t in trained} == figures
+    assert len(ev.Tags()["images"]) > len(figures)  # and evaluate's worst clips beside them
     assert last(ev, "test/balanced_accuracy") == pytest.approx(metrics["test"]["balanced_accuracy"], abs=1e-5)
     assert last(ev, "test/ece") == pytest.approx(metrics["evaluation"]["ece"], abs=1e-6)
     assert "checkpoint" in text(ev, "evaluation")
