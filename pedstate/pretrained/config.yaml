@@ -4,6 +4,7 @@ resume: null
 ckpt_path: null
 init_weights: null
 test: true
+calibrate: true
 objective: val/balanced_accuracy
 plots: true
 paths:
@@ -92,10 +93,10 @@ trainer:
   accelerator: cpu
   devices: 1
   reload_dataloaders_every_n_epochs: 1
-  log_every_n_steps: 5
+  log_every_n_steps: 1
   check_val_every_n_epoch: 1
   deterministic: false
-  enable_progress_bar: false
+  enable_progress_bar: true
 logger:
   tensorboard:
     _target_: pedstate.training.tensorboard.TensorBoardLogger
@@ -105,12 +106,13 @@ logger:
     default_hp_metric: false
 callbacks:
   model_checkpoint:
-    _target_: lightning.pytorch.callbacks.ModelCheckpoint
+    _target_: pedstate.training.callbacks.BestCheckpoint
     dirpath: <run>/checkpoints
     filename: best-epoch{epoch:03d}
     auto_insert_metric_name: false
     monitor: val/balanced_accuracy
     mode: max
+    tie_break: val/loss
   last_checkpoint:
     _target_: lightning.pytorch.callbacks.ModelCheckpoint
     dirpath: <run>/checkpoints
@@ -123,6 +125,7 @@ callbacks:
     _target_: pedstate.training.callbacks.BestEpoch
     monitor: val/balanced_accuracy
     mode: max
+    tie_break: val/loss
   checkpoint_on_interrupt:
     _target_: pedstate.training.callbacks.CheckpointOnInterrupt
     dirpath: <run>/checkpoints
