@@ -18,13 +18,9 @@ class GraphNet:
     frame_graph = True
 
     def __init__(self, model: str | Path | bytes, threads: int = 1):
-        import onnxruntime as ort
+        from pedstate.online.onnx_net import session
 
-        opts = ort.SessionOptions()
-        opts.intra_op_num_threads = opts.inter_op_num_threads = threads
-        opts.graph_optimization_level = ort.GraphOptimizationLevel.ORT_ENABLE_ALL
-        self.session = ort.InferenceSession(model if isinstance(model, bytes) else str(model), opts,
-                                            providers=["CPUExecutionProvider"])
+        self.session = session(model, threads)
         shapes = {i.name: i.shape for i in self.session.get_inputs()}
         if "state" not in shapes or "features" in shapes:
             raise ValueError("not a frame graph (inputs keypoints/boxes, state, history): export it again with "
