@@ -7,14 +7,12 @@ import json
 import logging
 from pathlib import Path
 
-from hydra.utils import instantiate
 from omegaconf import DictConfig, OmegaConf
 
 from pedstate.atomic import replacing
-from pedstate.data.sources import check_poses_for
 from pedstate.errors import InputError
 from pedstate.evaluation.calibrate import calibrate_checkpoint, describe
-from pedstate.evaluation.run import data_config
+from pedstate.evaluation.run import data_config, load_subsets
 from pedstate.model.checkpoint import load_checkpoint
 from pedstate.run_config import trusted_run_config
 from pedstate.sequences import TrackFeatures
@@ -43,12 +41,7 @@ def calibrate_from_config(cfg: DictConfig) -> float:
         cfg.ckpt_path = str(pretrained_checkpoint())
     _, features, _ = load_checkpoint(cfg.ckpt_path)  # refuses a broken checkpoint before any data is built
     data = checkpoint_data(cfg)
-    source = instantiate(data)
-    check_poses_for(source, features)
-    subsets = source.load()
-    if cfg.subset not in subsets:
-        raise InputError(cfg.ckpt_path, "subset", f"data has no subset {cfg.subset!r}",
-                         f"choose from {sorted(subsets)}")
+    subsets = load_subsets(cfg, data, features)
     featurised = lambda name: [TrackFeatures.of(t, features, flip=False) for t in subsets[name]]  # noqa: E731
     also = {name: featurised(name) for name in cfg.get("report_on") or () if name in subsets and name != cfg.subset}
     try:

@@ -42,6 +42,18 @@ def data_config(cfg: DictConfig) -> DictConfig:
     return saved.data
 
 
+def load_subsets(cfg: DictConfig, data: DictConfig, features) -> dict:
+    """The data source's subsets, after checking it has the poses the features need and the
+    subset ``cfg.subset`` that is asked for."""
+    source = instantiate(data)
+    check_poses_for(source, features)
+    subsets = source.load()
+    if cfg.subset not in subsets:
+        raise InputError(cfg.ckpt_path, "subset", f"data has no subset {cfg.subset!r}",
+                         f"choose from {sorted(subsets)}")
+    return subsets
+
+
 def evaluate_checkpoint(cfg: DictConfig) -> float:
     if not cfg.ckpt_path:
         from pedstate.locations import pretrained_checkpoint
@@ -57,12 +69,7 @@ def evaluate_checkpoint(cfg: DictConfig) -> float:
     out = Path(cfg.paths.output_dir)
     net, features, hp = load_checkpoint(cfg.ckpt_path)
     data = data_config(cfg)
-    source = instantiate(data)
-    check_poses_for(source, features)
-    subsets = source.load()
-    if cfg.subset not in subsets:
-        raise InputError(cfg.ckpt_path, "subset", f"data has no subset {cfg.subset!r}",
-                         f"choose from {sorted(subsets)}")
+    subsets = load_subsets(cfg, data, features)
     tracks = subsets[cfg.subset]
     preds = predict_tracks(net, tracks, features, cfg.batch_size)
     hysteresis = Hysteresis(**cfg.hysteresis) if cfg.get("hysteresis") else None
