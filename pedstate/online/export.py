@@ -46,7 +46,7 @@ def export(ckpt_path: str | Path, output: str | Path = "model.onnx", opset: int 
     # a failure leaves an earlier export whole, never a mix of old and new files.
     with replacing(out, npz_path, meta_path) as (onnx_tmp, npz_tmp, meta_tmp):
         graph = frame_graph.FrameStep(net, features)
-        onnx_tmp.write_bytes(frame_graph.to_onnx(net, features, opset=opset))
+        onnx_tmp.write_bytes(frame_graph.step_to_onnx(graph, opset))
         with open(npz_tmp, "wb") as f:  # a file object: np.savez would append .npz to a name
             np.savez(f, rnn=np.array(net.config.rnn), **weights)
         meta = {

@@ -376,7 +376,11 @@ class _Exported(nn.Module):
 
 def to_onnx(net, cfg: FeatureConfig, groups: list[str] | None = None, opset: int = 17) -> bytes:
     """The frame graph of ``net`` with features ``cfg`` as ONNX bytes (inputs: ``FrameStep.inputs``)."""
-    step = FrameStep(net, cfg, groups)
+    return step_to_onnx(FrameStep(net, cfg, groups), opset)
+
+
+def step_to_onnx(step: FrameStep, opset: int = 17) -> bytes:
+    """A built ``FrameStep`` as ONNX bytes."""
     n = 2
     dummy = {"keypoints": torch.rand(n, 17, 3) * 100, "boxes": torch.tensor([[10.0, 10, 50, 110]] * n),
              "ego": torch.full((n,), -1), "image_width": torch.tensor([1920.0], dtype=torch.float64),
