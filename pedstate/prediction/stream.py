@@ -149,14 +149,20 @@ def prepare(cfg: DictConfig):
     return clips, out, hysteresis
 
 
-def predict_clip(est, clip: str, fmt: str, path: Path, cfg) -> tuple[list[list], str]:
-    """The output rows of one clip (HEADER's columns, ``p_walking`` with 6 decimals) and the
-    log's account of it (tracks, how they were found, frames, skipped entries)."""
+def read_clip(clip: str, fmt: str, path: Path, cfg) -> tuple[list, str, dict | None]:
+    """One clip's non-empty tracks as predict reads them, how they were found, and the entries
+    skipped (``cfg.strict=false``; None when strict)."""
     from pedstate.tracks.formats import READERS
 
     skips = None if cfg.strict else {}
     tracks, how = clip_tracks(READERS[fmt](path, skips), clip, cfg, path, skips)
-    tracks = [t for t in tracks if len(t)]
+    return [t for t in tracks if len(t)], how, skips
+
+
+def predict_clip(est, clip: str, fmt: str, path: Path, cfg) -> tuple[list[list], str]:
+    """The output rows of one clip (HEADER's columns, ``p_walking`` with 6 decimals) and the
+    log's account of it (tracks, how they were found, frames, skipped entries)."""
+    tracks, how, skips = read_clip(clip, fmt, path, cfg)
     probs, walking_states = stream_clip(est, tracks) if tracks else ([], [])
     if probs and not all(np.isfinite(p).all() for p in probs):
         raise InputError(cfg.ckpt_path, "model output", f"non-finite p_walking on clip {clip} ({path})",

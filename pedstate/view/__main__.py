@@ -27,8 +27,7 @@ log = logging.getLogger("pedstate.view")  # not "__main__" when run with -m
 
 def view(cfg: DictConfig) -> list[Path]:
     """Write ``cfg.output`` and ``cfg.sheet`` for the clip ``cfg.clip`` of ``cfg.input``; returns the paths."""
-    from pedstate.prediction.stream import clip_tracks, estimator, find_clips, stream_clip
-    from pedstate.tracks.formats import READERS
+    from pedstate.prediction.stream import estimator, find_clips, read_clip, stream_clip
     from pedstate.tracks.linking import check_linking
     from pedstate.view import video as vio
     from pedstate.view.clip import write_clip
@@ -38,9 +37,7 @@ def view(cfg: DictConfig) -> list[Path]:
     clip, fmt, path = pick_clip(find_clips(Path(cfg.input), cfg.format), cfg)
     source = Path(cfg.video) if cfg.get("video") else None
     canvas = vio.video_size(source) if source else (int(cfg.image_width), int(cfg.canvas_height))
-    skips = None if cfg.strict else {}
-    tracks, how = clip_tracks(READERS[fmt](path, skips), clip, cfg, path, skips)
-    tracks = [t for t in tracks if len(t)]
+    tracks, how, _ = read_clip(clip, fmt, path, cfg)
     if not tracks:
         raise InputError(path, "input", f"clip {clip} has no detection to draw")
     if cfg.get("predictions"):
