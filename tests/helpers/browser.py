@@ -50,8 +50,9 @@ def missing() -> str | None:
 
 
 @contextmanager
-def headless(width: int = 1400, height: int = 1000):
-    """A headless Chromium of ``width`` x ``height`` CSS pixels, quit on leaving."""
+def headless(width: int = 1400, height: int = 1000, scale: float = 1.0):
+    """A headless Chromium of ``width`` x ``height`` CSS pixels, each ``scale`` device pixels
+    (a screenshot's size), quit on leaving."""
     from selenium import webdriver
     from selenium.webdriver.chrome.service import Service
 
@@ -59,7 +60,7 @@ def headless(width: int = 1400, height: int = 1000):
     options.binary_location = browser_path()
     # --no-sandbox: CI runs as root, where Chromium's sandbox refuses to start
     for arg in ("--headless=new", "--no-sandbox", "--disable-gpu", "--disable-dev-shm-usage",
-                "--hide-scrollbars", f"--window-size={width},{height}"):
+                "--hide-scrollbars", f"--window-size={width},{height}", f"--force-device-scale-factor={scale}"):
         options.add_argument(arg)
     driver = webdriver.Chrome(service=Service(shutil.which("chromedriver")), options=options)
     try:

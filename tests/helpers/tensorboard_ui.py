@@ -23,6 +23,9 @@ from pathlib import Path
 
 from tests.helpers.browser import deep_find, deep_texts, headless, wait_for
 
+# The screenshots' windows in CSS pixels, drawn at 3/4 size: wide enough for HPARAMS' metric
+# columns beside its settings, and TIME SERIES tall enough for the val/ group under train/'s cards.
+SHOTS, SHOT_SCALE = {"timeseries": (1600, 1950), "hparams": (1600, 800)}, 0.75
 TIMEOUT = 30  # seconds for a tab to render its cards (a cold server reads the event files first)
 
 
@@ -135,12 +138,13 @@ def hparams(driver, url: str, sessions: int) -> dict:
 
 def screenshots(logdir: Path, out: Path, run: str, sessions: int) -> list[Path]:
     """``tensorboard_timeseries.png`` and ``tensorboard_hparams.png`` of ``logdir`` in ``out``
-    (1200 x 800, written to a temporary name and renamed when complete)."""
+    (windows of ``SHOTS`` CSS pixels at ``SHOT_SCALE``, written to a temporary name and renamed when complete)."""
     out.mkdir(parents=True, exist_ok=True)
     written = []
-    with tensorboard(logdir) as url, headless(1200, 800) as driver:
+    with tensorboard(logdir) as url, headless(scale=SHOT_SCALE) as driver:
         for name, show in (("timeseries", lambda: time_series(driver, url, run)),
                            ("hparams", lambda: hparams(driver, url, sessions))):
+            driver.set_window_size(*SHOTS[name])
             show()
             for close in driver.find_elements("css selector", "button[aria-label='Close side pane']"):
                 close.click()  # TIME SERIES' settings pane: the cards take its place
