@@ -24,10 +24,9 @@ RUNS = ["run/tensorboard", "sweep/0/tensorboard", "sweep/1/tensorboard"]  # Tens
 HYDRA_KEYS = ("_target_", "_partial_", "_convert_")
 
 
-@pytest.fixture(scope="module")
-def logdir(tmp_path_factory):
-    """A run (``<logdir>/run``) and a sweep of two jobs (``<logdir>/sweep/{0,1}``), trained side by side."""
-    base = tmp_path_factory.mktemp("tensorboard_browser")
+def train_run_and_sweep(base):
+    """A run (``<base>/logs/run``) and a sweep of two jobs (``<base>/logs/sweep/{0,1}``), trained
+    side by side; returns the log directory."""
     env = cli_env(base / "cache")  # one generated dataset; the cache's writes are atomic
     commands = [[*TINY, f"hydra.run.dir={base}/logs/run"],
                 ["-m", *TINY, "trainer.max_epochs=1", "model.hidden_size=16,32", f"hydra.sweep.dir={base}/logs/sweep"]]
@@ -39,16 +38,8 @@ def logdir(tmp_path_factory):
     return base / "logs"
 
 
-@pytest.fixture(scope="module")
-def shown(logdir):
-    """The three tabs as the browser shows them, read in one TensorBoard server and one browser."""
-    with tensorboard(logdir) as url, headless() as driver:
-        return {"time_series": time_series(driver, url, run=RUNS[0]), "custom_scalars": custom_scalars(driver, url),
-                "hparams": hparams(driver, url, sessions=len(RUNS))}
-
-
-def test_time_series_opens_with_train_and_val_on_top(shown):
-    groups = shown["time_series"]
+def check_time_series(groups):
+    """TIME SERIES opens with train/ and val/ on top."""
     titles = [g["title"] for g in groups]
     assert titles[:2] == ["train", "val"] and "z_results" in titles[2:], titles
     opened = [g["title"] for g in groups if g["open"]]
@@ -57,20 +48,36 @@ def test_time_series_opens_with_train_and_val_on_top(shown):
     assert "train/loss" in tags and all(t.startswith("train/") for t in tags), tags
 
 
-def test_custom_scalars_chart_train_against_val_loss(shown):
-    charts = shown["custom_scalars"]["train vs val"]
+def check_custom_scalars(categories):
+    """CUSTOM SCALARS charts train against val loss."""
+    charts = categories["train vs val"]
     assert sorted(charts["loss"]) == sorted(f"{tag} ({run})" for tag in ("train/loss", "val/loss") for run in RUNS)
     assert sorted(charts["balanced accuracy"]) == \
         sorted(f"{tag} ({run})" for tag in ("train/balanced_accuracy", "val/balanced_accuracy") for run in RUNS)
 
 
-def test_hparams_rows_are_named_by_their_run_and_show_no_hydra_keys(shown):
-    table = shown["hparams"]
+def check_hparams(table):
+    """HPARAMS rows are named by their run and show no Hydra keys."""
     assert table["headers"][0] == "Trial ID"
     assert sorted(table["rows"]) == ["run", "sweep/0", "sweep/1"]  # the run directory; a job's <sweep>/<job>
     assert "model.hidden_size=16" in table["rows"]["sweep/0"]["overrides"]
     assert "model.hidden_size=32" in table["rows"]["sweep/1"]["overrides"]
+    # TensorBoard's own order: five hyperparameters, the differing ones (the command line's) by
+    # name, then five metrics in the run's order, the best checkpoint's validation figures first
+    shown_hparams, shown_metrics = table["headers"][2:7], table["headers"][7:]
+    assert "overrides" in shown_hparams and shown_hparams == sorted(shown_hparams), shown_hparams
+    assert shown_metrics[0] == "best_val/balanced_accuracy" and len(shown_metrics) == 5, shown_metrics
     columns = table["hparams"]  # every hyperparameter the tab can show, beside the headers it shows
     assert "model.hidden_size" in columns and "optimizer.lr" in columns and len(columns) > 20
     for name in [*table["headers"], *columns]:
         assert not any(key in name for key in HYDRA_KEYS) and not name.startswith("paths."), name
+
+
+def test_tensorboard_in_a_browser(tmp_path):
+    """The three tabs of one run and one sweep, in one server and one browser: one test, as
+    pytest-xdist would train a module fixture's logs again in each worker given one of its tests."""
+    logdir = train_run_and_sweep(tmp_path)
+    with tensorboard(logdir) as url, headless() as driver:
+        check_time_series(time_series(driver, url, run=RUNS[0]))
+        check_custom_scalars(custom_scalars(driver, url))
+        check_hparams(hparams(driver, url, sessions=len(RUNS)))
