@@ -2,6 +2,9 @@
 # Headless Chromium and its driver for tests/integration/test_tensorboard_browser.py (Debian
 # packages chromium and chromium-driver). Only where apt-get is and we are root; never fails CI:
 # where the package registry cannot be reached the browser test skips, and says why.
+# Measured on this project's machine: 0.1 s where both are installed; reinstalling chromium,
+# chromium-common and chromium-driver without recommends 12.7 s (121 MB); the first install
+# here, apt-get update and recommends included (116 new packages), 71 s.
 set -uo pipefail
 have() { command -v chromium >/dev/null && command -v chromedriver >/dev/null; }
 if have; then

@@ -136,9 +136,23 @@ def hparams(driver, url: str, sessions: int) -> dict:
             "hparams": deep_texts(driver, "paper-checkbox.hparam-checkbox")}
 
 
+def settled_screenshot(driver, timeout: float = TIMEOUT) -> bytes:
+    """The page's PNG once two taken a second apart are the same: the charts are drawn in a
+    worker after their data comes, so the page's DOM cannot say when they are done."""
+    end, last = time.monotonic() + timeout, driver.get_screenshot_as_png()
+    while time.monotonic() < end:
+        time.sleep(1)
+        shot = driver.get_screenshot_as_png()
+        if shot == last:
+            return shot
+        last = shot
+    raise AssertionError(f"the page kept changing for {timeout:.0f} s: no settled screenshot")
+
+
 def screenshots(logdir: Path, out: Path, run: str, sessions: int) -> list[Path]:
     """``tensorboard_timeseries.png`` and ``tensorboard_hparams.png`` of ``logdir`` in ``out``
-    (windows of ``SHOTS`` CSS pixels at ``SHOT_SCALE``, written to a temporary name and renamed when complete)."""
+    (windows of ``SHOTS`` CSS pixels at ``SHOT_SCALE``; each written to a temporary name and
+    renamed when complete)."""
     out.mkdir(parents=True, exist_ok=True)
     written = []
     with tensorboard(logdir) as url, headless(scale=SHOT_SCALE) as driver:
@@ -148,10 +162,9 @@ def screenshots(logdir: Path, out: Path, run: str, sessions: int) -> list[Path]:
             show()
             for close in driver.find_elements("css selector", "button[aria-label='Close side pane']"):
                 close.click()  # TIME SERIES' settings pane: the cards take its place
-            time.sleep(1)  # the charts' last frame after their data
             target = out / f"tensorboard_{name}.png"
             tmp = target.with_suffix(".tmp.png")
-            tmp.write_bytes(driver.get_screenshot_as_png())
+            tmp.write_bytes(settled_screenshot(driver))
             os.replace(tmp, target)
             written.append(target)
     return written
