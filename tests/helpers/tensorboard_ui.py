@@ -104,8 +104,8 @@ def custom_scalars(driver, url: str) -> dict[str, dict[str, list[str]]]:
             (category,) = deep_texts(driver, ".category-name", section) or [""]
             for card in deep_find(driver, "tf-custom-scalar-multi-line-chart-card", section):
                 (title,) = deep_texts(driver, ".heading-label.name", card)
-                matches = [" ".join(m.split()[1:]) for m in deep_texts(driver, ".match-list-entry", card)]  # less its symbol
-                out.setdefault(category, {})[title] = matches
+                entries = deep_texts(driver, ".match-list-entry", card)  # "<symbol> <tag> (<run>)"
+                out.setdefault(category, {})[title] = [" ".join(e.split()[1:]) for e in entries]
         return out if out and all(all(c.values()) for c in out.values()) else None
     return wait_for(charts, TIMEOUT, "CUSTOM SCALARS charts with their matches")
 
