@@ -16,5 +16,10 @@ task_name: calibrate
 ckpt_path: null  # null: the shipped model's checkpoint (pedstate.pretrained)
 output: ???
 subset: val      # fitted on these frames; never the test subset
+# Also fit on a copy of each of those tracks with another build and noisier keypoints
+# (pedstate.evaluation.calibrate.drifted): P(walking) for cameras, bodies and pose estimators
+# unlike the training data's. false: the subset's own frames alone, as training fits it.
+drift: true
+seed: 0          # the copies' random draws
 report_on: [test]  # subsets scored before and after too (not fitted on), where the data has them
 batch_size: 64

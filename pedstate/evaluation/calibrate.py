@@ -32,6 +32,39 @@ from pedstate.prediction.batch import predict_margins
 log = logging.getLogger(__name__)
 
 
+def drifted(tracks: list, seed: int = 0, jitter: tuple[float, float] = (1.0, 2.5)) -> list:
+    """Copies of ``tracks`` as another camera, body and pose estimator would show them: each with
+    a build redrawn (``BodyShape``'s defaults: hip and shoulder spacing, limb and torso lengths)
+    and its keypoint noise multiplied by a factor drawn log-uniform in ``jitter``.
+
+    A temperature fitted on the validation tracks alone is fitted to the generator's own cameras
+    and detector; the frames a deployed model meets differ from them, and it is right less often
+    there. Fitted on these copies beside the originals, the temperature is that of a model that
+    meets data unlike its training (post-hoc calibration under domain drift, as in Tomani et al.
+    2021, "Post-hoc Uncertainty Calibration for Domain Drift Scenarios", CVPR).
+
+    >>> from pedstate.tracks.track import Track
+    >>> kp = np.random.default_rng(0).normal(100, 5, (30, 17, 3)).astype(np.float32); kp[..., 2] = 1
+    >>> t = Track("v", "1", list(range(30)), kp, [[0, 0, 50, 200]] * 30, [1] * 30, [True] * 30)
+    >>> [d] = drifted([t])
+    >>> d.keypoints.shape == t.keypoints.shape and not np.allclose(d.keypoints, t.keypoints)
+    True
+    """
+    from dataclasses import replace
+
+    from pedstate.sequences.body_shape import BodyShape
+    from pedstate.tracks.perturb import jittered
+
+    rng, shape = np.random.default_rng([seed, 11]), BodyShape()
+    out = []
+    for track in tracks:
+        track = shape(track, rng)
+        factor = float(np.exp(rng.uniform(np.log(jitter[0]), np.log(jitter[1]))))
+        kp = jittered(np.asarray(track.frames), track.keypoints.astype(np.float64), factor, rng)
+        out.append(replace(track, keypoints=kp.astype(track.keypoints.dtype)))
+    return out
+
+
 def labelled_margins(net, feats, labels, batch_size: int = 64) -> tuple[np.ndarray, np.ndarray]:
     """(margin, y) of every labelled frame: the walking-minus-standing logit before any temperature
     (the net's own is multiplied back out), and 1 walking / 0 standing."""

@@ -11,7 +11,7 @@ from omegaconf import DictConfig, OmegaConf
 
 from pedstate.atomic import replacing
 from pedstate.errors import InputError
-from pedstate.evaluation.calibrate import calibrate_checkpoint, describe
+from pedstate.evaluation.calibrate import calibrate_checkpoint, describe, drifted
 from pedstate.evaluation.run import data_config, load_subsets
 from pedstate.model.checkpoint import load_checkpoint
 from pedstate.run_config import trusted_run_config
@@ -42,20 +42,25 @@ def calibrate_from_config(cfg: DictConfig) -> float:
     _, features, _ = load_checkpoint(cfg.ckpt_path)  # refuses a broken checkpoint before any data is built
     data = checkpoint_data(cfg)
     subsets = load_subsets(cfg, data, features)
-    featurised = lambda name: [TrackFeatures.of(t, features, flip=False) for t in subsets[name]]  # noqa: E731
-    also = {name: featurised(name) for name in cfg.get("report_on") or () if name in subsets and name != cfg.subset}
+    featurised = lambda tracks: [TrackFeatures.of(t, features, flip=False) for t in tracks]  # noqa: E731
+    also = {name: featurised(subsets[name]) for name in cfg.get("report_on") or ()
+            if name in subsets and name != cfg.subset}
+    fitted = list(subsets[cfg.subset])
+    if cfg.get("drift"):
+        fitted += drifted(fitted, seed=int(cfg.get("seed", 0)))
     try:
-        result = calibrate_checkpoint(cfg.ckpt_path, featurised(cfg.subset), cfg.batch_size, also, cfg.output)
+        result = calibrate_checkpoint(cfg.ckpt_path, featurised(fitted), cfg.batch_size, also, cfg.output)
     except ValueError as err:  # one class only, or no labelled frame
         raise InputError(cfg.ckpt_path, "subset", f"{cfg.subset}: {err}", "pass a subset with walking and standing "
                          "frames (subset=val) or other data (data=...)") from None
     out = Path(cfg.paths.output_dir)
     metrics = {"checkpoint": str(Path(cfg.ckpt_path).resolve()), "output": str(Path(cfg.output).resolve()),
-               "data": OmegaConf.to_container(data, resolve=True), "fitted_on": cfg.subset,
+               "data": OmegaConf.to_container(data, resolve=True),
+               "fitted_on": cfg.subset + ("+drifted" if cfg.get("drift") else ""),
                **{k: v for k, v in result.items() if k != "checkpoint"}}
     with replacing(out / "metrics.json") as (tmp,):
         tmp.write_text(json.dumps(metrics, indent=2))
-    log.info("calibration: %s", describe(result, cfg.subset))
+    log.info("calibration: %s", describe(result, metrics["fitted_on"]))
     log.info("wrote %s; export it again to carry the temperature: python -m pedstate.export ckpt_path=%s "
              "output=<dir>/model.onnx", cfg.output, cfg.output)
     log.info("metrics: %s", out / "metrics.json")

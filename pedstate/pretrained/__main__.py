@@ -1,7 +1,8 @@
-"""Rebuild the shipped model: ``python -m pedstate.pretrained [--output DIR] [override ...]``.
+"""Rebuild the shipped model: ``python -m pedstate.pretrained [--output DIR] [--seeds 0,1,2] [override ...]``.
 
-Trains the shipped recipe (``pedstate.training.shipped.RECIPE``, then the overrides given),
-exports its best checkpoint and puts the six files in place only when all are written.
+Trains the shipped recipe (``pedstate.training.shipped.RECIPE``, then the overrides given) once
+per seed (seed 0; several seeds are merged into one model, the mean of their logits), calibrates,
+tests and exports it, and puts the six files in place only when all are written.
 """
 
 from __future__ import annotations
@@ -14,15 +15,26 @@ from pedstate.cli import user_facing
 from pedstate.locations import PRETRAINED, PRETRAINED_FILES
 
 
+def seeds(text: str) -> tuple[int, ...]:
+    try:
+        return tuple(int(s) for s in text.split(","))
+    except ValueError:
+        raise argparse.ArgumentTypeError(f"seeds are integers separated by commas, e.g. 0,1,2; got {text!r}") from None
+
+
 def main(argv=None) -> int:
     ap = argparse.ArgumentParser(prog="python -m pedstate.pretrained", description=__doc__.splitlines()[0])
     ap.add_argument("--output", type=Path, default=PRETRAINED, help="where the six files go (default: the package)")
+    ap.add_argument("--seeds", type=seeds, default=None, help="one run per seed, merged into one model: e.g. 0,1,2 (default: 0)")
+    ap.add_argument("--run", type=Path, action="append", dest="runs", default=None,
+                    help="a finished run of the recipe (python -m pedstate.train features=pose_scale "
+                         "callbacks=averaged seed=N) to merge instead of training; once per run")
     ap.add_argument("overrides", nargs="*", help="training overrides, e.g. data.num_videos=120")
     args = ap.parse_args(argv)
     with user_facing("train"):
-        from pedstate.training.shipped import build
+        from pedstate.training.shipped import SEEDS, build
 
-        metrics = build(args.output, args.overrides)
+        metrics = build(args.output, args.overrides, args.seeds or SEEDS, args.runs)
     test = metrics.get("test", {})
     print(f"wrote {', '.join(PRETRAINED_FILES)} to {args.output}; test balanced accuracy {test.get('balanced_accuracy')}")
     return 0

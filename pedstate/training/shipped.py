@@ -1,11 +1,12 @@
-"""The shipped model rebuilt (``python -m pedstate.pretrained [--output DIR] [override ...]``).
+"""The shipped model rebuilt (``python -m pedstate.pretrained [--output DIR] [--seeds ...] [override ...]``).
 
 Runs the default training with the ``scale`` group and averaged weights (``RECIPE``; then the
-overrides given, seed 0 unless one is given), keeps its best checkpoint's weights and
-configuration, exports them and writes the six files of ``pedstate.pretrained`` into a
-temporary directory, then puts them in place of the old ones only when all are written.
+overrides given) once per seed in ``SEEDS`` (one by default), merges the runs' best checkpoints into
+one network whose logits are their mean (``pedstate.model.ensemble``; one run: itself), fits its
+temperature on the validation split and drifted copies of it, scores it on the test split, exports it, and writes the six files of ``pedstate.pretrained``
+into a temporary directory, then puts them in place of the old ones only when all are written.
 Training on CPU is deterministic, so the same command gives the same files (tested on a small
-run).
+run). ``--runs`` takes finished runs of the recipe instead of training them again.
 """
 
 from __future__ import annotations
@@ -17,6 +18,8 @@ import sys
 import tempfile
 from pathlib import Path
 
+from omegaconf import OmegaConf
+
 from pedstate.locations import PRETRAINED_FILES
 
 # The default run, with the scale group (approach and retreat show where the legs move mostly in
@@ -24,43 +27,99 @@ from pedstate.locations import PRETRAINED_FILES
 # generated test) and averaged weights (steadier calls head-on), on the default data, whose
 # pedestrians move four in five as recorded people do (motion=mixed); docs/synthetic.md.
 RECIPE = ("features=pose_scale", "callbacks=averaged")
+# One run; several (--seeds 0,1,2) make the mean of their logits one model (docs/synthetic.md:
+# as good as the seeds' average on realdev, not better, at three times the width).
+SEEDS = (0,)
+# What may differ between the runs of one ensemble.
+PER_RUN = ("seed", "paths", "resume", "ckpt_path")
 
 
-def strip_checkpoint(src: Path, dst: Path) -> None:
-    """Only what ``load_checkpoint`` reads: weights and hyperparameters, no optimizer or loop state."""
-    import torch
+def train_runs(tmp: Path, overrides: list[str], seeds: tuple[int, ...]) -> list[Path]:
+    runs = []
+    for seed in seeds:
+        run = tmp / f"run-seed{seed}"
+        cmd = [sys.executable, "-m", "pedstate.train", *RECIPE, *overrides, f"seed={seed}", f"hydra.run.dir={run}"]
+        print("+", " ".join(cmd), flush=True)
+        subprocess.run(cmd, check=True)
+        runs.append(run)
+    return runs
 
-    ckpt = torch.load(src, map_location="cpu", weights_only=True)
-    torch.save({"state_dict": ckpt["state_dict"], "hyper_parameters": ckpt["hyper_parameters"],
-                "epoch": ckpt.get("epoch")}, dst)
+
+def check_one_recipe(runs: list[Path]) -> None:
+    """Runs to merge must differ only by seed (and where they were written)."""
+    # each run's own directory named alike, so that the paths under it compare equal
+    configs = [OmegaConf.to_container(OmegaConf.create((r / "config.yaml").read_text().replace(str(r), "<run>")))
+               for r in runs]
+    first = {k: v for k, v in configs[0].items() if k not in PER_RUN}
+    for run, cfg in zip(runs[1:], configs[1:]):
+        other = {k: v for k, v in cfg.items() if k not in PER_RUN}
+        if other != first:
+            keys = sorted(k for k in first.keys() | other.keys() if first.get(k) != other.get(k))
+            raise ValueError(f"{run}: its config differs from {runs[0]}'s in {keys}: merge runs of one recipe")
 
 
-def build(output: Path, overrides: list[str]) -> dict:
-    """Train, then write PRETRAINED_FILES into ``output``; returns the run's metrics."""
+def run_module(module: str, *args: str) -> None:
+    cmd = [sys.executable, "-m", module, *args]
+    print("+", " ".join(cmd), flush=True)
+    subprocess.run(cmd, check=True)
+
+
+def build(output: Path, overrides: list[str], seeds: tuple[int, ...] = SEEDS, runs: list[Path] | None = None) -> dict:
+    """Train (or take ``runs``), merge, calibrate, test, export; write PRETRAINED_FILES into
+    ``output``; returns the metrics written."""
+    from pedstate.model.ensemble import merge_checkpoints
     from pedstate.online.export import export
 
     output = Path(output)
     output.parent.mkdir(parents=True, exist_ok=True)
     with tempfile.TemporaryDirectory(prefix=".pretrained-", dir=output.parent) as tmp:
-        run, new = Path(tmp) / "run", Path(tmp) / "model"
+        tmp = Path(tmp)
+        runs = [Path(r).resolve() for r in runs] if runs else train_runs(tmp, overrides, seeds)
+        check_one_recipe(runs)
+        records = [member_record(run) for run in runs]
+        new = tmp / "model"
         new.mkdir()
-        cmd = [sys.executable, "-m", "pedstate.train", *RECIPE, *overrides, f"hydra.run.dir={run}"]
-        print("+", " ".join(cmd), flush=True)
-        subprocess.run(cmd, check=True)
-        best = sorted((run / "checkpoints").glob("best-*.ckpt"))
-        if not best:
-            raise RuntimeError(f"{run}: the training run wrote no best checkpoint")
-        strip_checkpoint(best[-1], new / "model.ckpt")
+        members = []
+        for run in runs:
+            best = sorted((run / "checkpoints").glob("best-*.ckpt"))
+            if not best:
+                raise RuntimeError(f"{run}: the training run wrote no best checkpoint")
+            members.append(best[-1])
+        # laid out as a run (checkpoints/ beside config.yaml): calibrate and evaluate then use the runs' data
+        ens = tmp / "ensemble"
+        (ens / "checkpoints").mkdir(parents=True)
+        ckpt = ens / "checkpoints" / "model.ckpt"
+        merge_checkpoints(members, ckpt, labels=[f"seed {r['seed']}, {r['checkpoint']}" for r in records])
+        (ens / "config.yaml").write_text((runs[0] / "config.yaml").read_text())
+        # fitted on the validation tracks and their drifted copies: P(walking) for cameras and bodies not trained on
+        run_module("pedstate.calibrate", f"ckpt_path={ckpt}", f"output={ckpt}", "drift=true",
+                   f"hydra.run.dir={tmp / 'calibrate'}")
+        run_module("pedstate.evaluate", f"ckpt_path={ckpt}", "plots=false", f"hydra.run.dir={tmp / 'evaluate'}")
+        os.replace(ckpt, new / "model.ckpt")
+        # the first run's record, its temporary directory named as such rather than by a path that is gone
+        (new / "config.yaml").write_text((runs[0] / "config.yaml").read_text().replace(str(runs[0]), "<run>"))
         export(new / "model.ckpt", new / "model.onnx")
         meta = json.loads((new / "model.json").read_text())
         meta["checkpoint"] = "model.ckpt"  # not the temporary path it was exported from
         (new / "model.json").write_text(json.dumps(meta, indent=2))
-        # the run's own record, its temporary directory named as such rather than by a path that is gone
-        (new / "config.yaml").write_text((run / "config.yaml").read_text().replace(str(run), "<run>"))
-        metrics = json.loads((run / "metrics.json").read_text().replace(str(run), "<run>"))
-        metrics["trained_by"] = "python -m pedstate.pretrained " + " ".join(overrides)
-        (new / "metrics.json").write_text(json.dumps(metrics, indent=2))
+        tested = json.loads((tmp / "evaluate" / "metrics.json").read_text())
+        calibration = json.loads((tmp / "calibrate" / "metrics.json").read_text())
+        metrics = {"test": tested["metrics"], "majority_baseline": tested["majority_baseline"],
+                   "calibration": {k: v for k, v in calibration.items() if k not in ("checkpoint", "output", "data")},
+                   "evaluation": {k: v for k, v in tested.items()
+                                  if k not in ("checkpoint", "data", "metrics", "majority_baseline")},
+                   "members": records,
+                   "trained_by": "python -m pedstate.pretrained " + " ".join(overrides)}
+        (new / "metrics.json").write_text(json.dumps(metrics, indent=2).replace(str(tmp), "<build>"))
         output.mkdir(exist_ok=True)
         for name in PRETRAINED_FILES:  # all six written: only now replace the old ones, each rename atomic
             os.replace(new / name, output / name)
     return metrics
+
+
+def member_record(run: Path) -> dict:
+    """What one member's run says of itself: its seed, best epoch, validation and test scores."""
+    m = json.loads((run / "metrics.json").read_text())
+    seed = OmegaConf.load(run / "config.yaml").get("seed")
+    return {"seed": seed, "checkpoint": Path(m.get("best_checkpoint") or "").name, "best_epoch": m.get("best_epoch"), "best_val": m.get("best_val"),
+            "test": {k: m.get("test", {}).get(k) for k in ("balanced_accuracy", "macro_f1", "loss")}}

@@ -74,7 +74,7 @@ def test_calibrate_cli_refits_a_checkpoint_on_its_runs_validation_frames(trained
     metrics = json.loads((trained / "run" / "metrics.json").read_text())
     ckpt, out = Path(metrics["best_checkpoint"]), tmp_path / "calibrated.ckpt"
     before = ckpt.read_bytes()
-    run_cli("pedstate.calibrate", f"ckpt_path={ckpt}", f"output={out}", f"hydra.run.dir={tmp_path}/cal",
+    run_cli("pedstate.calibrate", f"ckpt_path={ckpt}", f"output={out}", "drift=false", f"hydra.run.dir={tmp_path}/cal",
             cache=trained / "cache")
     cal = json.loads((tmp_path / "cal" / "metrics.json").read_text())
     assert cal["temperature"] == pytest.approx(metrics["calibration"]["temperature"], rel=1e-3)
@@ -83,3 +83,10 @@ def test_calibrate_cli_refits_a_checkpoint_on_its_runs_validation_frames(trained
     state = torch.load(out, map_location="cpu", weights_only=True)["state_dict"]
     assert float(state["net.temperature"]) == pytest.approx(cal["temperature"])
     assert ckpt.read_bytes() == before
+    # drift (the default): the same frames and a reshaped, noisier copy of each, another temperature
+    run_cli("pedstate.calibrate", f"ckpt_path={ckpt}", f"output={out}", f"hydra.run.dir={tmp_path}/drift",
+            cache=trained / "cache")
+    drift = json.loads((tmp_path / "drift" / "metrics.json").read_text())
+    assert drift["fitted_on"] == "val+drifted" and drift["frames"] == 2 * cal["frames"]
+    assert drift["temperature"] != pytest.approx(cal["temperature"], rel=1e-3)
+    assert drift["test"]["frames"] == cal["test"]["frames"] and drift["nll_after"] <= drift["nll_before"] + 1e-9

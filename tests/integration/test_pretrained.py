@@ -9,21 +9,54 @@ import pytest
 
 from pedstate.locations import PRETRAINED_FILES, pretrained_checkpoint, pretrained_files
 from pedstate.online import OnlineEstimator
+from pedstate.training.shipped import RECIPE
 from tests.helpers.cli import TINY, run_cli
 from tests.helpers.files import people, read_csv, write_alphapose
 
 
+@pytest.mark.slow
 def test_rebuilding_twice_gives_the_same_model(tmp_path):
     outs = [tmp_path / "a", tmp_path / "b"]
-    for out in outs:
-        run_cli("pedstate.pretrained", "--output", str(out), *TINY, cache=tmp_path / "cache")
+    for out in outs:  # one seed: the merge of one run, to keep it short (the merge of several: below)
+        run_cli("pedstate.pretrained", "--output", str(out), "--seeds", "3", *TINY, cache=tmp_path / "cache")
     for out in outs:
         assert sorted(p.name for p in pretrained_files(out)) == sorted(PRETRAINED_FILES)
     a, b = (np.load(out / "model.npz") for out in outs)
     assert set(a.files) == set(b.files) and all(np.array_equal(a[k], b[k]) for k in a.files)
     ma, mb = (json.loads((out / "metrics.json").read_text()) for out in outs)
     assert ma["test"] == mb["test"] and "trained_by" in ma
+    assert [m["seed"] for m in ma["members"]] == [3] and ma["calibration"]["temperature"] > 0
     assert json.loads((outs[0] / "model.json").read_text())["checkpoint"] == "model.ckpt"
+
+
+@pytest.mark.slow
+def test_runs_of_several_seeds_merge_into_the_mean_of_their_logits(tmp_path):
+    cache = tmp_path / "cache"
+    runs = [tmp_path / f"seed{s}" for s in (0, 1)]
+    for seed, run in zip((0, 1), runs):
+        run_cli("pedstate.train", *RECIPE, *TINY, f"seed={seed}", f"hydra.run.dir={run}", cache=cache)
+    best = [sorted((r / "checkpoints").glob("best-*.ckpt"))[-1] for r in runs]
+    merged = tmp_path / "merged.ckpt"
+    run_cli("pedstate.ensemble", f"members=[{best[0]},{best[1]}]", f"output={merged}",
+            f"hydra.run.dir={tmp_path / 'ens'}", cache=cache)
+    clip = write_alphapose(tmp_path / "clip.json", people())
+    p = {}
+    for name, ckpt in (("a", best[0]), ("b", best[1]), ("merged", merged)):
+        run_cli("pedstate.predict", f"input={clip}", f"output={tmp_path / name}.csv", f"ckpt_path={ckpt}",
+                "backend=torch", cache=cache)
+        p[name] = np.array([float(r["p_walking"]) for r in read_csv(tmp_path / f"{name}.csv")[1]])
+    logit = lambda q: np.log(q) - np.log1p(-q)  # noqa: E731
+    mean = 1 / (1 + np.exp(-(logit(p["a"]) + logit(p["b"])) / 2))
+    assert not np.allclose(p["a"], p["b"], atol=1e-3)  # two different members
+    np.testing.assert_allclose(p["merged"], mean, atol=2e-5)
+    # the same runs, taken as they are by the shipped model's build
+    run_cli("pedstate.pretrained", "--output", str(tmp_path / "shipped"), *(a for r in runs for a in ("--run", str(r))), cache=cache)
+    shipped = json.loads((tmp_path / "shipped" / "metrics.json").read_text())
+    assert [m["seed"] for m in shipped["members"]] == [0, 1] and 0 <= shipped["test"]["balanced_accuracy"] <= 1
+    with pytest.raises(AssertionError, match="differs from"):  # not one recipe
+        other = tmp_path / "other"
+        run_cli("pedstate.train", *TINY, f"hydra.run.dir={other}", cache=cache)
+        run_cli("pedstate.pretrained", "--output", str(tmp_path / "x"), "--run", str(runs[0]), "--run", str(other), cache=cache)
 
 
 def test_predict_without_ckpt_path_uses_the_shipped_model(tmp_path):
