@@ -49,14 +49,19 @@ L_SCALE = max(scale.LAGS) + 1  # forward-filled log lengths kept: this frame and
 def history_layout(cfg: FeatureConfig, groups: list[str]) -> list[tuple[str, int, int]]:
     """(name, start, end) of each part of a track's history row, for the groups in use.
 
+    The pose groups' parts come first, their values then their validity flags, as the graph
+    computes them in one block each (``angle_prev``: the 12 raw angles, then the 4 differences
+    of segment angles unwrapped; the dynamic group wraps the change).
+
     >>> history_layout(FeatureConfig(groups=["angle_dynamic"]), ["angle_dynamic"])
     [('angle_prev', 0, 16), ('angle_prev_ok', 16, 32)]
     """
-    parts = []
-    if cfg.dynamic and "distance" in groups:
-        parts += [("distance_prev", 12), ("distance_prev_ok", 12)]
+    values, flags = [], []
     if "angle_dynamic" in groups:
-        parts += [("angle_prev", 16), ("angle_prev_ok", 16)]
+        values, flags = [("angle_prev", 16)], [("angle_prev_ok", 16)]
+    if cfg.dynamic and "distance" in groups:
+        values, flags = values + [("distance_prev", 12)], flags + [("distance_prev_ok", 12)]
+    parts = values + flags
     if "scale" in groups:
         parts += [("scale_seen", 1), ("scale_log_length", L_SCALE), ("scale_ok", L_SCALE)]
     if "box" in groups:
@@ -69,18 +74,16 @@ def history_layout(cfg: FeatureConfig, groups: list[str]) -> list[tuple[str, int
     return out
 
 
-def wrap(a: torch.Tensor) -> torch.Tensor:
-    """``pose.wrap`` for differences of two angles (|a| < 3 pi)."""
-    r = a + PI
-    r = torch.where(r >= 2 * PI, r - 2 * PI, r)
-    r = torch.where(r < 0, r + 2 * PI, r)
-    return r - PI
-
-
 class FoldedStep(nn.Module):
     """The network's eval-mode step on ``step.fold_weights``' weights, written out as matmuls and
     elementwise ops: a few large kernels (ONNX Runtime's GRU/LSTM ops are slow on many rows of
     one step), the layout of ``step.StepModule`` (same state, same p_walking to float rounding).
+    Each bias rides in its Gemm, and a layer's input and hidden gates are one product on [x, h]:
+    ONNX Runtime pays per node, and the fused product (a third more FLOPs in its zero blocks) costs
+    what the two separate ones do (measured, 4096 rows, one thread).
+
+    ``rows``: the embedding matrix's row for each input column, -1 for a column it ignores (the
+    frame graph orders its feature columns as it computes them, not in the groups' order).
 
     Example:
         >>> from pedstate.model import MotionStateNet
@@ -92,74 +95,83 @@ class FoldedStep(nn.Module):
         True
     """
 
-    def __init__(self, net):
+    def __init__(self, net, rows: list[int] | None = None):
         super().__init__()
         w = {k: torch.from_numpy(v) for k, v in fold_weights(net).items()}
         self.dims = list(net.config.group_dims.values())
         self.layers, self.hidden = net.config.num_layers, net.config.hidden_size
         self.lstm = net.config.rnn == "lstm"
-        H = self.hidden
-        for l in range(self.layers):
-            if not self.lstm:  # two products: the fused GRU matrix's two zero blocks are a quarter of its FLOPs
-                fused = w.pop(f"rnn_w{l}")
-                E = fused.shape[0] - H
-                w[f"rnn_wi{l}"] = fused[:E, :3 * H].contiguous()  # r, z, n of the input
-                w[f"rnn_wh{l}"] = torch.cat([fused[E:, :2 * H], fused[E:, 3 * H:]], dim=1).contiguous()  # r, z, n
+        if rows is not None:
+            idx = torch.tensor(rows)
+            emb = torch.zeros(len(rows), w["emb_w"].shape[1])
+            emb[idx >= 0] = w["emb_w"][idx[idx >= 0]]
+            w["emb_w"] = emb
         for k, v in w.items():
             self.register_buffer(k, v)
 
     def forward(self, x: torch.Tensor, state: torch.Tensor) -> tuple[torch.Tensor, torch.Tensor]:
         H, L = self.hidden, self.layers
-        inp = torch.tanh(x @ self.emb_w + self.emb_b)
+        inp = torch.tanh(torch.addmm(self.emb_b, x, self.emb_w))
+        rows = torch.split(state, H, dim=1) if state.shape[1] > H else (state,)  # h of each layer, then c
         hs, cs = [], []
         for l in range(L):
-            h = state[:, l * H:(l + 1) * H]
-            b = getattr(self, f"rnn_b{l}")
-            if not self.lstm:
-                gi, gh = inp @ getattr(self, f"rnn_wi{l}"), h @ getattr(self, f"rnn_wh{l}")
-                rz = torch.sigmoid(gi[:, :2 * H] + gh[:, :2 * H] + b[:2 * H])
-                n = torch.tanh(gi[:, 2 * H:] + b[2 * H:3 * H] + rz[:, :H] * (gh[:, 2 * H:] + b[3 * H:]))
-                h = n + rz[:, H:] * (h - n)
-                hs.append(h)
-                inp = h
-                continue
-            g = torch.cat([inp, h], dim=1) @ getattr(self, f"rnn_w{l}") + b
-            if self.lstm:
-                c = state[:, (L + l) * H:(L + l + 1) * H]
-                gates = torch.sigmoid(g)
-                c = gates[:, H:2 * H] * c + gates[:, :H] * torch.tanh(g[:, 2 * H:3 * H])
-                h = gates[:, 3 * H:] * torch.tanh(c)
+            h = rows[l]
+            g = torch.addmm(getattr(self, f"rnn_b{l}"), torch.cat([inp, h], dim=1), getattr(self, f"rnn_w{l}"))
+            if self.lstm:  # gates i, f, g, o
+                i, f, _, o = torch.split(torch.sigmoid(g), H, dim=1)
+                c = f * rows[L + l] + i * torch.tanh(torch.split(g, [2 * H, H, H], dim=1)[1])
+                h = o * torch.tanh(c)
                 cs.append(c)
+            else:  # r, z, n of the input, n of the hidden state (r gates only the latter)
+                rz, ni, nh = torch.split(g, [2 * H, H, H], dim=1)
+                r, z = torch.split(torch.sigmoid(rz), H, dim=1)
+                n = torch.tanh(ni + r * nh)
+                h = n + z * (h - n)
             hs.append(h)
             inp = h
         logit = inp @ self.head_w + self.head_b  # the folded head is divided by the temperature already
-        return torch.sigmoid(logit), torch.cat(hs + cs, dim=1)
+        out = hs + cs
+        return torch.sigmoid(logit), torch.cat(out, dim=1) if len(out) > 1 else out[0]
 
 
-# The pose groups from one matmul: every coordinate difference they use is linear in the keypoints.
-# Columns of LINEAR (51 keypoint values -> these), in blocks:
+# The pose groups' features are computed as few wide tensors: ONNX Runtime's cost is mostly per node
+# (~0.6 us each at one pedestrian), so each step works on every column that needs it at once, and the
+# columns come in the order they are computed; FoldedStep's embedding rows follow that order.
 POS = [(j, c) for j in pose.LIMB_JOINTS for c in (0, 1)]  # limb joint - neck, x0 y0 x1 y1 ...
+SEG = [(a, b) for a, b in pose.SEGMENTS]
+ANGLE_SETS = SEG + list(pose.CROSS) + [SEG[k] + SEG[k + 4] for k in range(4)]  # joints of the graph's 16 angles
+# The graph's angles are the 8 segments, the 4 cross-limb pairs, the 4 segment differences; the
+# groups' order is segments, differences, cross pairs.
+ANGLE_ORDER = list(range(8)) + [12, 13, 14, 15] + [8, 9, 10, 11]
+BIG = 1e30  # beyond any coordinate (they are clipped to 1e6): the masked-out joints of the height's max
 
 
-def _linear_map() -> tuple[torch.Tensor, dict[str, slice]]:
-    """(51, M) float32: keypoints (N, 51) @ it = the blocks named in the dict (N, block width)."""
+def _linear_map(groups: list[str]) -> tuple[torch.Tensor, dict[str, int]]:
+    """(51, M) float32 and its blocks' widths in order: keypoints (N, 51) @ it = every coordinate
+    difference the pose groups use (all linear in the keypoints), split into those blocks."""
     cols, blocks = [], {}
     ls, rs = J["l_shoulder"], J["r_shoulder"]
+    hips = (J["l_hip"], J["r_hip"])
 
     def block(name, entries):
-        blocks[name] = slice(len(cols), len(cols) + len(entries))
+        blocks[name] = len(entries)
         cols.extend(entries)
 
     neck = lambda c: {(ls, c): -0.5, (rs, c): -0.5}  # noqa: E731
-    diff = lambda a, b, c, sign=1.0: {(a, c): sign, (b, c): -sign}  # noqa: E731
-    block("position", [{(j, c): 1.0, **neck(c)} for j, c in POS])
-    block("pair_dxdy", [diff(a, b, c) for c in (0, 1) for a, b in pose.PAIRS])
-    block("norm_x", [diff(a, b, 0) for a, b in pose.PAIRS] + [diff(J["l_hip"], J["r_hip"], 0)])
-    block("norm_y", [diff(a, b, 1) for a, b in pose.PAIRS] + [diff(J["l_hip"], J["r_hip"], 1)])
-    block("dir_x", [diff(b, a, 0) for a, b in pose.SEGMENTS + pose.CROSS])  # x_b - x_a
-    block("dir_y", [diff(a, b, 1) for a, b in pose.SEGMENTS + pose.CROSS])  # -(y_b - y_a): image y points down
-    block("y", [{(j, 1): 1.0} for j in range(NUM_JOINTS)])
-    block("conf", [{(j, 2): 1.0} for j in range(NUM_JOINTS)])  # exact: 1 x c plus zeros (no Gather pass)
+    diff = lambda a, b, c: {(a, c): 1.0, (b, c): -1.0}  # noqa: E731
+    conf = [{(j, 2): 1.0} for j in range(NUM_JOINTS)]  # exact: 1 x c plus zeros
+    block("conf2", conf + conf)  # twice: one comparison gives the validity product's rows and the height's mask
+    if "position" in groups or "distance" in groups:
+        block("ymp", [{(j, 1): 1.0} for j in range(NUM_JOINTS)] + [{(j, 1): -1.0} for j in range(NUM_JOINTS)])
+    if "distance" in groups:  # x of the 4 pairs and the hips, then y: one norm over the pairs
+        block("norm", [diff(a, b, c) for c in (0, 1) for a, b in [*pose.PAIRS, hips]])
+    scaled = [diff(a, b, c) for c in (0, 1) for a, b in pose.PAIRS] if "distance" in groups else []
+    scaled += [{(j, c): 1.0, **neck(c)} for j, c in POS] if "position" in groups else []
+    if scaled:  # divided by the height together
+        block("scaled", scaled)
+    if "angle" in groups or "angle_dynamic" in groups:
+        block("dir_x", [diff(b, a, 0) for a, b in SEG + list(pose.CROSS)])  # x_b - x_a
+        block("dir_y", [diff(a, b, 1) for a, b in SEG + list(pose.CROSS)])  # -(y_b - y_a): image y points down
     A = torch.zeros(NUM_JOINTS * 3, len(cols))
     for k, entry in enumerate(cols):
         for (j, c), w in entry.items():
@@ -167,48 +179,83 @@ def _linear_map() -> tuple[torch.Tensor, dict[str, slice]]:
     return A, blocks
 
 
-def _validity_map() -> tuple[torch.Tensor, torch.Tensor, dict[str, slice]]:
-    """(17, M) 0/1 and (M,) counts: valid joints (N, 17) @ it >= counts = each column's "all its joints valid"."""
-    sets, blocks = [], {}
-    ls, rs = J["l_shoulder"], J["r_shoulder"]
+class PoseColumns:
+    """The pose features' columns in the graph's order: which joints each needs, and which column of
+    the network's input (the groups' order) it is. ``width``: the masked block; ``dynamic``: its
+    first columns that the dynamic groups difference (angles, then distances)."""
 
-    def block(name, entries):
-        blocks[name] = slice(len(sets), len(sets) + len(entries))
-        sets.extend(entries)
+    def __init__(self, cfg: FeatureConfig, groups: list[str]):
+        offset = dict(zip(groups, torch.cumsum(torch.tensor([0, *[group_dims(cfg)[g] for g in groups]]), 0).tolist()))
+        pairs = [(a, b) for a, b in pose.PAIRS]
+        ls, rs = J["l_shoulder"], J["r_shoulder"]
+        self.sets, self.rows = [], []  # per column: its joints, its input column (-1: none)
 
-    block("position", [(j, ls, rs) for j, _ in POS])
-    block("distance", [(a, b) for _ in range(3) for a, b in pose.PAIRS])
-    seg = [(a, b) for a, b in pose.SEGMENTS]
-    ang = seg + [seg[k] + seg[k + 4] for k in range(4)] + [(a, b) for a, b in pose.CROSS]  # the 16 raw angles
-    block("angle", ang)
-    block("angle2", ang + ang)  # sin and cos
-    block("hips", [(J["l_hip"], J["r_hip"])])
-    block("height", [tuple(range(NUM_JOINTS))])  # >= 2 valid joints (count below)
-    B = torch.zeros(NUM_JOINTS, len(sets))
-    need = torch.zeros(len(sets))
-    for k, joints in enumerate(sets):
-        B[list(joints), k] = 1.0
-        need[k] = len(joints)
-    need[blocks["height"]] = 2.0
-    return B, need, blocks
+        def add(sets, rows):
+            self.sets += sets
+            self.rows += rows
+
+        ad, dist, angle = "angle_dynamic" in groups, "distance" in groups, "angle" in groups
+        if ad:
+            add(ANGLE_SETS, [-1] * 16)  # the angles themselves are no feature: their change is
+        if dist:
+            d = offset["distance"]
+            add(pairs, [d + i for i in range(4)])  # pair width / hip width
+            add(pairs + pairs, [d + 4 + i for i in range(8)])  # pair dx, dy / height
+        if "position" in groups:
+            add([(j, ls, rs) for j, _ in POS], [offset["position"] + i for i in range(20)])
+        if angle:
+            add(ANGLE_SETS, [offset["angle"] + i for i in ANGLE_ORDER])  # sin
+            add(ANGLE_SETS, [offset["angle"] + 16 + i for i in ANGLE_ORDER])  # cos
+        self.width = len(self.sets)
+        dyn_dist = dist and cfg.dynamic
+        self.dynamic = 16 * ad + 12 * dyn_dist
+        self.dynamic_rows = ([offset["angle_dynamic"] + i for i in ANGLE_ORDER] if ad else []) + \
+            ([offset["distance"] + 12 + i for i in range(12)] if dyn_dist else [])
+        # the dynamic columns' wrap: angles by whole turns, distances not at all
+        self.turns = torch.tensor([1 / (2 * PI)] * 16 * ad + [0.0] * 12 * dyn_dist)
+        self.period = torch.tensor([2 * PI] * 16 * ad + [0.0] * 12 * dyn_dist)
+
+    def validity(self, hips: bool) -> tuple[torch.Tensor, torch.Tensor, list[int]]:
+        """(34, M) 0/1 and (M,) biases: relu(valid joints twice (N, 34) @ it + bias) = 1 where all of a
+        column's joints are valid, else 0; columns: the dynamic block's flags again (stored in the
+        history), every column's flags, the hips' flag if ``hips``."""
+        sets = self.sets[:self.dynamic] + self.sets + ([(J["l_hip"], J["r_hip"])] if hips else [])
+        B = torch.zeros(2 * NUM_JOINTS, len(sets))
+        for k, joints in enumerate(sets):
+            B[list(joints), k] = 1.0
+        return B, 1.0 - B.sum(dim=0), [self.dynamic] * (self.dynamic > 0) + [self.width] + [1] * hips
 
 
 class FrameStep(nn.Module):
-    """One frame of N tracks: features of the groups in ``net``'s order, then the network's step."""
+    """One frame of N tracks: features of the groups, then the network's step."""
 
     def __init__(self, net, cfg: FeatureConfig, groups: list[str] | None = None):
         super().__init__()
-        self.step = FoldedStep(net)
         self.cfg = cfg
         self.groups = list(groups or net.config.group_dims)
-        A, self.lin = _linear_map()
-        B, need, self.val = _validity_map()
+        dims = group_dims(cfg)
+        if [dims[g] for g in self.groups] != list(net.config.group_dims.values()):
+            raise ValueError(f"the network's inputs {list(net.config.group_dims.values())} are not the groups "
+                             f"{self.groups} of {cfg}")
+        self.pose_groups = [g for g in self.groups if g not in ("scale", "box")]
+        self.cols = PoseColumns(cfg, self.groups)
+        offset = dict(zip(self.groups, torch.cumsum(torch.tensor([0, *[dims[g] for g in self.groups]]), 0).tolist()))
+        # the input's columns: the pose block, its dynamic columns, then scale and box in the groups' order
+        self.tail = [g for g in self.groups if g in ("scale", "box")]
+        rows = self.cols.rows + self.cols.dynamic_rows + [offset[g] + i for g in self.tail for i in range(dims[g])]
+        self.step = FoldedStep(net, rows)
+        A, self.lin = _linear_map(self.groups)
+        B, bias, self.ok_split = self.cols.validity("distance" in self.groups)
         self.register_buffer("A", A)
         self.register_buffer("B", B)
-        self.register_buffer("need", need)
-        dims = group_dims(cfg)
-        if [dims[g] for g in self.groups] != self.step.dims:
-            raise ValueError(f"the network's inputs {self.step.dims} are not the groups {self.groups} of {cfg}")
+        self.register_buffer("ok_bias", bias)
+        self.register_buffer("turns", self.cols.turns)
+        self.register_buffer("period", self.cols.period)
+        P = torch.zeros(12, 16)  # the 12 raw angles -> those and the 4 segment differences
+        P[range(12), range(12)] = 1.0
+        P[range(4), range(12, 16)] = 1.0
+        P[range(4, 8), range(12, 16)] = -1.0
+        self.register_buffer("P", P)
         self.layout = history_layout(cfg, self.groups)
         self.slices = {name: (a, b) for name, a, b in self.layout}
         self.history_size = self.layout[-1][2] if self.layout else 0
@@ -229,58 +276,67 @@ class FrameStep(nn.Module):
 
     def forward(self, keypoints, boxes, ego, state, history, image_width=None):
         feats, new_hist = {}, {}
-        pose_parts = [name for name, _, _ in self.layout if name in POSE_PARTS]
-        # the pose groups' history is float32 data: one cast in, one out (not one per part)
-        hist32 = history[:, :self.slices[pose_parts[-1]][1]].to(torch.float32) if pose_parts else None
+        vb = None
         if any(g != "box" for g in self.groups):
-            self._pose(keypoints, hist32, history, feats, new_hist)
+            vb = self._pose(keypoints, history, feats, new_hist)
+        if "scale" in self.groups:
+            self._scale(keypoints, vb, history, feats, new_hist)
         if "box" in self.groups:
             self._box(boxes, ego, history, image_width, feats, new_hist)
-        x = torch.cat([feats[g] for g in self.groups], dim=1)
+        x = torch.cat([feats[g] for g in (["pose"] if self.cols.width else []) + self.tail], dim=1)
         p, state_out = self.step(x, state)
-        parts = [torch.cat([new_hist[n] for n in pose_parts], dim=1).double()] if pose_parts else []
+        parts = [new_hist["pose"]] if self.cols.dynamic else []
         parts += [new_hist[name] for name, _, _ in self.layout if name not in POSE_PARTS]
-        hist_out = torch.cat(parts, dim=1) if parts else history
+        hist_out = (torch.cat(parts, dim=1) if len(parts) > 1 else parts[0]) if parts else history
         return p, state_out, hist_out
 
-    def _pose(self, kp, hist32, history, feats, new_hist):
-        n = kp.shape[0]
-        L = kp.reshape(n, NUM_JOINTS * 3) @ self.A
-        blk = lambda name: L[:, self.lin[name]]  # noqa: E731
-        vb = blk("conf") >= self.thr
-        if any(g in self.groups for g in ("position", "distance", "angle", "angle_dynamic")):
-            ok = (vb.to(torch.float32) @ self.B >= self.need).to(torch.float32)
-            val = lambda name: ok[:, self.val[name]]  # noqa: E731
-            y = blk("y")
-            inf = torch.tensor(float("inf"))
-            top = torch.where(vb, y, inf).amin(dim=1, keepdim=True)
-            bottom = torch.where(vb, y, -inf).amax(dim=1, keepdim=True)
-            h = torch.where(val("height") > 0, bottom - top, 0.0)  # < 2 valid joints: 0
+    def _angles(self, dx, dy):
+        """atan2(dy, dx) of the 12 directions (as ``torch.atan2`` exports it, and 0 at (0, 0) as NumPy
+        has it: 0 / 0 is NaN), then those 12 and the 4 segment differences, unwrapped."""
+        t = torch.atan(dy / dx)
+        t = torch.where(torch.isnan(t), 0.0, t)
+        s = t + torch.where(dx < 0, torch.where(dy > 0, PI, -PI), 0.0)
+        return s @ self.P
+
+    def _pose(self, kp, history, feats, new_hist):
+        """The pose groups' block (``PoseColumns`` order) into ``feats["pose"]``; returns the valid joints."""
+        n, g, cols = kp.shape[0], self.groups, self.cols
+        blk = dict(zip(self.lin, torch.split(kp.reshape(n, NUM_JOINTS * 3) @ self.A, list(self.lin.values()), dim=1)))
+        vb2 = blk["conf2"] >= self.thr
+        if not cols.width:  # the scale group alone
+            return vb2[:, :NUM_JOINTS]
+        ok = torch.split(torch.relu(torch.addmm(self.ok_bias, vb2.to(torch.float32), self.B)), self.ok_split, dim=1)
+        ok = dict(zip(["dynamic"] * (cols.dynamic > 0) + ["all"] + ["hips"] * ("distance" in g), ok))
+        if "position" in g or "distance" in g:
+            # max y + max -y over the valid joints: bottom - top; < 2 valid joints give 0 or -2 BIG, so H = MIN_HEIGHT
+            h = torch.where(vb2, blk["ymp"], -BIG).reshape(n, 2, NUM_JOINTS).amax(dim=2).sum(dim=1, keepdim=True)
             H = torch.clamp(h, min=pose.MIN_HEIGHT)
-        if "position" in self.groups:
-            feats["position"] = blk("position") / H * val("position")
-        if "distance" in self.groups:
-            nx, ny = blk("norm_x"), blk("norm_y")
-            norms = torch.sqrt(nx * nx + ny * ny)  # the 4 pairs, then the hips
-            hip_w = torch.maximum(norms[:, 4:] * val("hips"), pose.HIP_FLOOR * H)
-            d = torch.cat([norms[:, :4] / hip_w, blk("pair_dxdy") / H], dim=1) * val("distance")
-            if self.cfg.dynamic:
-                prev, prev_ok = self._h(hist32, "distance_prev"), self._h(hist32, "distance_prev_ok")
-                diff = (d - prev) * (val("distance") * prev_ok)
-                new_hist["distance_prev"], new_hist["distance_prev_ok"] = d, val("distance")
-                d = torch.cat([d, diff], dim=1)
-            feats["distance"] = d
-        if "angle" in self.groups or "angle_dynamic" in self.groups:
-            s = torch.atan2(blk("dir_y"), blk("dir_x"))  # 8 segments, then the 4 cross-limb pairs
-            ang = torch.cat([s[:, :8], wrap(s[:, :4] - s[:, 4:8]), s[:, 8:]], dim=1) * val("angle")
-            if "angle" in self.groups:
-                feats["angle"] = torch.cat([torch.sin(ang), torch.cos(ang)], dim=1) * val("angle2")
-            if "angle_dynamic" in self.groups:
-                prev, prev_ok = self._h(hist32, "angle_prev"), self._h(hist32, "angle_prev_ok")
-                feats["angle_dynamic"] = wrap(ang - prev) * (val("angle") * prev_ok)
-                new_hist["angle_prev"], new_hist["angle_prev_ok"] = ang, val("angle")
-        if "scale" in self.groups:
-            self._scale(kp, vb, history, feats, new_hist)
+        parts = []
+        if "angle" in g or "angle_dynamic" in g:
+            ang = self._angles(blk["dir_x"], blk["dir_y"])
+            if "angle_dynamic" in g:
+                parts.append(ang)
+        if "distance" in g:
+            norms = torch.linalg.vector_norm(blk["norm"].reshape(n, 2, 5), dim=1)  # the 4 pairs, then the hips
+            pair, hip = torch.split(norms, [4, 1], dim=1)
+            parts.append(pair / torch.maximum(hip * ok["hips"], pose.HIP_FLOOR * H))
+        if "scaled" in blk:
+            parts.append(blk["scaled"] * torch.reciprocal(H))
+        if "angle" in g:
+            parts += [torch.sin(ang), torch.cos(ang)]
+        masked = torch.cat(parts, dim=1) * ok["all"]
+        if not cols.dynamic:
+            feats["pose"] = masked
+            return vb2[:, :NUM_JOINTS]
+        k = cols.dynamic
+        cur = torch.split(masked, [k, cols.width - k], dim=1)[0] if cols.width > k else masked
+        prev = (history if history.shape[1] == 2 * k else history[:, :2 * k]).to(torch.float32)
+        prev, prev_ok = torch.split(prev, k, dim=1)
+        d = cur - prev
+        d = d - torch.floor(d * self.turns + 0.5) * self.period  # pose.wrap for the angles, any number of turns
+        feats["pose"] = torch.cat([masked, d * (ok["dynamic"] * prev_ok)], dim=1)
+        new_hist["pose"] = torch.cat([cur, ok["dynamic"]], dim=1).double()
+        return vb2[:, :NUM_JOINTS]
 
     def _scale(self, kp, vb, history, feats, new_hist):
         k = kp.double()
