@@ -227,10 +227,7 @@ class OnlineEstimator:
             if isinstance(rows, slice):  # views: copies first, the carried rows stay as they were until the step
                 state, history = state.copy(), history.copy()
             state[new], history[new] = 0.0, 0.0
-        kp = np.zeros((n, 17, 3), np.float32) if keypoints is None else keypoints
-        bx = np.zeros((n, 4), np.float32) if boxes is None else boxes
-        eg = np.full(n, -1, np.int64) if ego is None else np.asarray(ego, np.int64)
-        p, self.state[rows], self.history[rows] = self.net.run(kp, bx, eg, state, history, self.image_width)
+        p, self.state[rows], self.history[rows] = self.net.run(keypoints, boxes, ego, state, history, self.image_width)
         return p
 
     def walking(self, ids) -> np.ndarray:
@@ -273,7 +270,10 @@ class OnlineEstimator:
             keypoints = np.ascontiguousarray(keypoints, np.float32)  # no copy for the usual C float32 array
             if keypoints.shape != (n, 17, 3):
                 raise ValueError(f"frame {frame}: keypoints must be (N, 17, 3) for N={n} ids, got {keypoints.shape}")
-            if not (self.stream is not None and self.stream.jit and self._clean(keypoints)):  # compiled: no temporaries
+            if self._graph:  # the graph only compares confidences with the threshold: finite and in range will do
+                if not (keypoints.max(initial=0.0) <= MAX_COORD and keypoints.min(initial=0.0) >= -MAX_COORD):
+                    keypoints = guard_keypoints(keypoints)  # NaN fails both comparisons
+            elif not (self.stream.jit and self._clean(keypoints)):  # compiled: no temporaries
                 keypoints = guard_keypoints(keypoints)
         if self.needs_box:
             if boxes is None:

@@ -75,12 +75,11 @@ def history_layout(cfg: FeatureConfig, groups: list[str]) -> list[tuple[str, int
 
 
 class FoldedStep(nn.Module):
-    """The network's eval-mode step on ``step.fold_weights``' weights, written out as matmuls and
+    """The network's eval-mode step on ``step.fold_weights``' weights, written out as Gemms and
     elementwise ops: a few large kernels (ONNX Runtime's GRU/LSTM ops are slow on many rows of
     one step), the layout of ``step.StepModule`` (same state, same p_walking to float rounding).
-    Each bias rides in its Gemm, and a layer's input and hidden gates are one product on [x, h]:
-    ONNX Runtime pays per node, and the fused product (a third more FLOPs in its zero blocks) costs
-    what the two separate ones do (measured, 4096 rows, one thread).
+    ONNX Runtime pays per node: each gate is one Gemm with its bias and its sigmoid or tanh fused
+    in (no Split, no separate activation pass, and none of the fused GRU matrix's zero blocks).
 
     ``rows``: the embedding matrix's row for each input column, -1 for a column it ignores (the
     frame graph orders its feature columns as it computes them, not in the groups' order).
@@ -99,15 +98,31 @@ class FoldedStep(nn.Module):
         super().__init__()
         w = {k: torch.from_numpy(v) for k, v in fold_weights(net).items()}
         self.dims = list(net.config.group_dims.values())
-        self.layers, self.hidden = net.config.num_layers, net.config.hidden_size
+        self.layers, self.hidden = L, H = net.config.num_layers, net.config.hidden_size
         self.lstm = net.config.rnn == "lstm"
         if rows is not None:
             idx = torch.tensor(rows)
             emb = torch.zeros(len(rows), w["emb_w"].shape[1])
             emb[idx >= 0] = w["emb_w"][idx[idx >= 0]]
             w["emb_w"] = emb
-        for k, v in w.items():
-            self.register_buffer(k, v)
+        self.register_buffer("emb_w", w["emb_w"])
+        self.register_buffer("emb_b", w["emb_b"])
+        self.register_buffer("head_w", w["head_w"][:, None].contiguous())
+        self.register_buffer("head_b", w["head_b"].reshape(1))
+        for l in range(L):
+            W, b = w[f"rnn_w{l}"], w[f"rnn_b{l}"]
+            E = W.shape[0] - H
+            if self.lstm:  # gates i, f, g, o of [x, h]
+                gates = {n: (W[:, k * H:(k + 1) * H], b[k * H:(k + 1) * H]) for k, n in enumerate("ifgo")}
+            else:  # r and z of [x, h]; n's input part of x, its hidden part of h (r gates only the latter)
+                gates = {"r": (W[:, :H], b[:H]), "z": (W[:, H:2 * H], b[H:2 * H]),
+                         "ni": (W[:E, 2 * H:3 * H], b[2 * H:3 * H]), "nh": (W[E:, 3 * H:], b[3 * H:])}
+            for n, (gw, gb) in gates.items():
+                self.register_buffer(f"w{n}{l}", gw.contiguous())
+                self.register_buffer(f"b{n}{l}", gb.contiguous())
+
+    def _gate(self, name, l, x):
+        return torch.addmm(getattr(self, f"b{name}{l}"), x, getattr(self, f"w{name}{l}"))
 
     def forward(self, x: torch.Tensor, state: torch.Tensor) -> tuple[torch.Tensor, torch.Tensor]:
         H, L = self.hidden, self.layers
@@ -116,22 +131,22 @@ class FoldedStep(nn.Module):
         hs, cs = [], []
         for l in range(L):
             h = rows[l]
-            g = torch.addmm(getattr(self, f"rnn_b{l}"), torch.cat([inp, h], dim=1), getattr(self, f"rnn_w{l}"))
-            if self.lstm:  # gates i, f, g, o
-                i, f, _, o = torch.split(torch.sigmoid(g), H, dim=1)
-                c = f * rows[L + l] + i * torch.tanh(torch.split(g, [2 * H, H, H], dim=1)[1])
-                h = o * torch.tanh(c)
+            xh = torch.cat([inp, h], dim=1)
+            if self.lstm:
+                c = torch.sigmoid(self._gate("f", l, xh)) * rows[L + l] + \
+                    torch.sigmoid(self._gate("i", l, xh)) * torch.tanh(self._gate("g", l, xh))
+                h = torch.sigmoid(self._gate("o", l, xh)) * torch.tanh(c)
                 cs.append(c)
-            else:  # r, z, n of the input, n of the hidden state (r gates only the latter)
-                rz, ni, nh = torch.split(g, [2 * H, H, H], dim=1)
-                r, z = torch.split(torch.sigmoid(rz), H, dim=1)
-                n = torch.tanh(ni + r * nh)
+            else:
+                r, z = torch.sigmoid(self._gate("r", l, xh)), torch.sigmoid(self._gate("z", l, xh))
+                n = torch.tanh(self._gate("ni", l, inp) + r * self._gate("nh", l, h))
                 h = n + z * (h - n)
             hs.append(h)
             inp = h
-        logit = inp @ self.head_w + self.head_b  # the folded head is divided by the temperature already
+        # the folded head is divided by the temperature already
+        p = torch.sigmoid(torch.addmm(self.head_b, inp, self.head_w)).reshape(-1)
         out = hs + cs
-        return torch.sigmoid(logit), torch.cat(out, dim=1) if len(out) > 1 else out[0]
+        return p, torch.cat(out, dim=1) if len(out) > 1 else out[0]
 
 
 # The pose groups' features are computed as few wide tensors: ONNX Runtime's cost is mostly per node
@@ -321,7 +336,7 @@ class FrameStep(nn.Module):
             pair, hip = torch.split(norms, [4, 1], dim=1)
             parts.append(pair / torch.maximum(hip * ok["hips"], pose.HIP_FLOOR * H))
         if "scaled" in blk:
-            parts.append(blk["scaled"] * torch.reciprocal(H))
+            parts.append(blk["scaled"] / H)
         if "angle" in g:
             parts += [torch.sin(ang), torch.cos(ang)]
         masked = torch.cat(parts, dim=1) * ok["all"]

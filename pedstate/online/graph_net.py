@@ -29,13 +29,22 @@ class GraphNet:
         self.state_size = shapes["state"][1]
         self.history_size = shapes["history"][1] if "history" in shapes else 0
         self.outputs = ["p_walking", "state_out", "history_out"][:3 if self.history_size else 2]
+        self.pose, self.box = "keypoints" in shapes, "boxes" in shapes
         self._width = {}
 
     def run(self, keypoints, boxes, ego, state, history, image_width: float):
-        """One frame: returns p_walking (N,), state_out (N, S), history_out (N, K)."""
-        if image_width not in self._width:
-            self._width[image_width] = np.array([image_width], np.float64)
-        given = {"keypoints": keypoints, "boxes": boxes, "ego": ego, "state": state, "history": history,
-                 "image_width": self._width[image_width]}
-        out = self.session.run(self.outputs, {k: given[k] for k in self.inputs})
+        """One frame: returns p_walking (N,), state_out (N, S), history_out (N, K).
+
+        Only the graph's inputs are passed (``None`` for the others is fine); ``ego`` None is unknown (-1)."""
+        feed = {"state": state}  # built per call from what the graph reads: it pays per run, not per input
+        if self.pose:
+            feed["keypoints"] = keypoints
+        if self.box:
+            if image_width not in self._width:
+                self._width[image_width] = np.array([image_width], np.float64)
+            feed["boxes"], feed["image_width"] = boxes, self._width[image_width]
+            feed["ego"] = np.full(len(state), -1, np.int64) if ego is None else np.asarray(ego, np.int64)
+        if self.history_size:
+            feed["history"] = history
+        out = self.session.run(self.outputs, feed)
         return out[0], out[1], out[2] if self.history_size else history
