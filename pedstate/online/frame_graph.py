@@ -271,6 +271,13 @@ class FrameStep(nn.Module):
         P[range(4), range(12, 16)] = 1.0
         P[range(4, 8), range(12, 16)] = -1.0
         self.register_buffer("P", P)
+        self.register_buffer("lags", torch.tensor([list(map(float, scale.LAGS))], dtype=torch.float64))
+        S = torch.zeros(NUM_JOINTS * 3, 5, dtype=torch.float64)  # the scale group's differences (float64)
+        ls, rs, la, ra = scale.SHOULDERS + scale.ANKLES
+        for col, (ankle, c) in enumerate([(la, 0), (la, 1), (ra, 0), (ra, 1)]):
+            S[3 * ankle + c, col], S[3 * ls + c, col], S[3 * rs + c, col] = 1.0, -0.5, -0.5
+        S[3 * la + 1, 4], S[3 * ra + 1, 4] = 1.0, -1.0
+        self.register_buffer("S", S)
         self.layout = history_layout(cfg, self.groups)
         self.slices = {name: (a, b) for name, a, b in self.layout}
         self.history_size = self.layout[-1][2] if self.layout else 0
@@ -354,29 +361,26 @@ class FrameStep(nn.Module):
         return vb2[:, :NUM_JOINTS]
 
     def _scale(self, kp, vb, history, feats, new_hist):
-        k = kp.double()
-        ls, rs, la, ra = scale.SHOULDERS + scale.ANKLES
-        neck = 0.5 * (k[:, ls, :2] + k[:, rs, :2])
-        left_lower = vb[:, la] & (~vb[:, ra] | (k[:, la, 1] >= k[:, ra, 1]))  # argmax: the left one on ties
-        lower = torch.where(left_lower[:, None], k[:, la, :2], k[:, ra, :2])
-        d = lower - neck
-        length = torch.sqrt(d[:, 0] * d[:, 0] + d[:, 1] * d[:, 1])
-        ok = vb[:, ls] & vb[:, rs] & (vb[:, la] | vb[:, ra]) & (length >= 1.0)
+        n = kp.shape[0]
+        # one float64 product: left ankle - neck (x, y), right ankle - neck (x, y), left y - right y
+        dl, dr, dy = torch.split(kp.reshape(n, NUM_JOINTS * 3).double() @ self.S, [2, 2, 1], dim=1)
+        vls, vrs, vla, vra = torch.split(vb[:, list(scale.SHOULDERS + scale.ANKLES)], 1, dim=1)
+        left_lower = vla & (~vra | (dy >= 0))  # argmax: the left one on ties
+        length = torch.linalg.vector_norm(torch.where(left_lower, dl, dr), dim=1, keepdim=True)
+        ok = vls & vrs & (vla | vra) & (length >= 1.0)
         lt = torch.log(torch.clamp(length, min=1.0))
-        seen = self._h(history, "scale_seen")
-        vals, oks = self._h(history, "scale_log_length"), self._h(history, "scale_ok")
-        now_ok = ok[:, None] | (oks[:, :1] > 0)
-        now = torch.where(ok[:, None], lt[:, None], vals[:, :1])  # carried forward where not seen
-        vals = torch.cat([now, vals[:, :-1]], dim=1)  # index k: k frames back
-        oks = torch.cat([now_ok.double(), oks[:, :-1]], dim=1)
-        out = []
-        for lag in scale.LAGS:
-            span = torch.clamp(seen, max=float(lag))
-            back = torch.gather(vals, 1, span.long())
-            back_ok = torch.gather(oks, 1, span.long()) > 0
-            r = torch.clamp((now - back) / torch.clamp(span, min=1.0) * scale.FPS, -scale.LIMIT, scale.LIMIT)
-            out.append(torch.where(now_ok & back_ok, r, 0.0))
-        feats["scale"] = torch.cat(out, dim=1).to(torch.float32)
+        a, b = self.slices["scale_seen"][0], self.slices["scale_ok"][1]
+        part = history if (a, b) == (0, self.history_size) else history[:, a:b]
+        seen, v0, vals, _, o0, oks, _ = torch.split(part, [1, 1, L_SCALE - 2, 1, 1, L_SCALE - 2, 1], dim=1)
+        now_ok = ok | (o0 > 0)
+        now = torch.where(ok, lt, v0)  # carried forward where not seen
+        vals = torch.cat([now, v0, vals], dim=1)  # index k: k frames back
+        oks = torch.cat([now_ok.double(), o0, oks], dim=1)
+        span = torch.minimum(seen, self.lags)  # every lag at once: a node per step, not per step and lag
+        back = torch.gather(vals, 1, span.long())
+        back_ok = torch.gather(oks, 1, span.long()) > 0
+        r = torch.clamp((now - back) / torch.clamp(span, min=1.0) * scale.FPS, -scale.LIMIT, scale.LIMIT)
+        feats["scale"] = torch.where(now_ok & back_ok, r, 0.0).to(torch.float32)
         new_hist["scale_seen"], new_hist["scale_log_length"], new_hist["scale_ok"] = seen + 1, vals, oks
 
     def _box(self, boxes, ego, history, image_width, feats, new_hist):

@@ -123,6 +123,27 @@ def test_frame_graph_equals_the_estimator_on_two_layers(rnn):
         np.testing.assert_allclose(list(got[tid].values()), list(want[tid].values()), atol=1e-5)
 
 
+
+def test_frame_graph_on_degenerate_poses():
+    """Two valid joints on one pixel, every joint on one pixel, an all-zero pose (OpenPose's missing
+    person), horizontal segments, coordinates and confidences out of range: the graph's atan2 is 0
+    at (0, 0) as NumPy's is (0 / 0 made it NaN), and it gives what the NumPy backend gives."""
+    cfg = CONFIGS["pose_scale"]
+    net = make_net(cfg, "gru")
+    rng = np.random.default_rng(3)
+    ests = [OnlineEstimator(backend(net, name, cfg), cfg, list(net.config.group_dims)) for name in ("numpy", "graph")]
+    for f in range(6):
+        kp = np.concatenate([rng.uniform(0, 400, (6, 17, 2)), rng.uniform(0.5, 1, (6, 17, 1))], -1).astype(np.float32)
+        kp[0, 7, :2] = kp[0, 5, :2]  # elbow on the shoulder, both valid
+        kp[1, :, :2] = 100.0  # every joint on one pixel
+        kp[2] = 0.0  # no pose at all
+        kp[3, :, 1] = 50.0  # every segment horizontal
+        kp[4, 3, :2] = [2e6, np.nan]  # repaired: the joint goes missing
+        kp[5, :, 2] = 1.5 if f % 2 else -0.5  # confidences beyond [0, 1]
+        want, got = (e.update_arrays(f, np.arange(6), kp) for e in ests)
+        assert np.isfinite(got).all()
+        np.testing.assert_allclose(got, want, atol=1e-5)
+
 @needs_numba
 @pytest.mark.parametrize("rnn", ["gru", "lstm"])
 def test_fast_tiles_equal_the_whole_matrix_path(rnn, monkeypatch):
