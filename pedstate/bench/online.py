@@ -5,7 +5,10 @@ network alone as ONNX, features in NumPy; graph = the frame graph, features and 
 graph, what ``pedstate.export`` writes; torch) and N in (1, 16, 256, 4096):
   api      OnlineEstimator.update_arrays: slot lookup + features + network (what a caller pays)
   network  the backend's step alone on ready features (for the graph: one session run on ready
-           poses and state rows, the loop of ``examples/run_graph.py`` without its slot lookup)
+           poses and state rows, the loop of ``examples/run_graph.py`` without its slot lookup;
+           ``graph_nodes`` in the JSON: the nodes ONNX Runtime runs after its optimisation)
+  network ort-floor  a 3-node graph with the frame graph's inputs and outputs: ONNX Runtime's cost
+           per run before any feature, the bound under the graph's rows
 and the reference, a torch eager GRUCell network (Linear+BatchNorm+tanh per group, GRUCell,
 Linear, softmax) measured in the same run. Targets: one pedestrian through the API at
 least 5x faster than the eager reference; 4096 pedestrians at most 1.0 us per pedestrian-step,
@@ -118,7 +121,7 @@ def measure(quick: bool) -> list[dict]:
     from pedstate.online.fast_net import FastNet
     from pedstate.online.graph_net import GraphNet
     from pedstate.online.numpy_net import NumpyNet
-    from pedstate.online.onnx_net import OnnxNet
+    from pedstate.online.onnx_net import OnnxNet, floor_graph, optimised_nodes, session
     from pedstate.online.step import TorchBackend, fold_weights, to_onnx
 
     torch.set_num_threads(1)
@@ -127,8 +130,11 @@ def measure(quick: bool) -> list[dict]:
     cfg = FeatureConfig()  # the paper's four pose groups (conf/features/all.yaml)
     torch.manual_seed(0)
     net = MotionStateNet(group_dims(cfg)).eval()
+    graph = frame_graph.to_onnx(net, cfg)
     backends = {"numpy": NumpyNet(fold_weights(net), "gru"), "onnx-net": OnnxNet(to_onnx(net)),
-                "graph": GraphNet(frame_graph.to_onnx(net, cfg)), "torch": TorchBackend(net)}
+                "graph": GraphNet(graph), "torch": TorchBackend(net)}
+    nodes = optimised_nodes(graph)  # what ONNX Runtime runs per frame, and its cost without them:
+    floor = session(floor_graph(backends["graph"].state_size, backends["graph"].history_size))
     compile_s = {}
     if kernels.AVAILABLE:  # the compiled fast path (numba): first, and its compile time measured
         t = time.perf_counter()
@@ -153,10 +159,15 @@ def measure(quick: bool) -> list[dict]:
         for name, b in backends.items():
             if name == "graph":
                 hist = np.zeros((n, b.history_size))
+                feed = {"keypoints": kp[0], "state": h, "history": hist}
+                t = timeit(lambda: floor.run(None, feed), seconds)
+                rows.append(row("network", "ort-floor (3 nodes, the graph's inputs and outputs)", n, t, floor_us,
+                                threads))
                 t = timeit(lambda: b.run(kp[0], boxes[0], None, h, hist, 1920.0), seconds)
+                rows.append(row("network", name, n, t, floor_us, threads) | {"graph_nodes": nodes})
             else:
                 t = timeit(lambda: b.step(x, h), seconds)
-            rows.append(row("network", name, n, t, floor_us, threads))
+                rows.append(row("network", name, n, t, floor_us, threads))
             est = OnlineEstimator(b, cfg, capacity=n)
             clock = iter(range(10**9))
 
