@@ -264,13 +264,15 @@ class FrameStep(nn.Module):
         self.register_buffer("A", A)
         self.register_buffer("B", B)
         self.register_buffer("ok_bias", bias)
-        self.register_buffer("turns", self.cols.turns)
-        self.register_buffer("period", self.cols.period)
+        # diagonal, so that each step of the wrap with its constant is one Gemm
+        self.register_buffer("turns", torch.diag(self.cols.turns))
+        self.register_buffer("period", -torch.diag(self.cols.period))
         P = torch.zeros(12, 16)  # the 12 raw angles -> those and the 4 segment differences
         P[range(12), range(12)] = 1.0
         P[range(4), range(12, 16)] = 1.0
         P[range(4, 8), range(12, 16)] = -1.0
         self.register_buffer("P", P)
+        self.register_buffer("one_half", torch.tensor([0.5]))
         self.register_buffer("lags", torch.tensor([list(map(float, scale.LAGS))], dtype=torch.float64))
         S = torch.zeros(NUM_JOINTS * 3, 5, dtype=torch.float64)  # the scale group's differences (float64)
         ls, rs, la, ra = scale.SHOULDERS + scale.ANKLES
@@ -355,7 +357,8 @@ class FrameStep(nn.Module):
         prev = (history if history.shape[1] == 2 * k else history[:, :2 * k]).to(torch.float32)
         prev, prev_ok = torch.split(prev, k, dim=1)
         d = cur - prev
-        d = d - torch.floor(d * self.turns + 0.5) * self.period  # pose.wrap for the angles, any number of turns
+        # pose.wrap for the angles, any number of turns: d - 2 pi floor(d / 2 pi + 1/2), two Gemms and a Floor
+        d = torch.addmm(d, torch.floor(torch.addmm(self.one_half, d, self.turns)), self.period)
         feats["pose"] = torch.cat([masked, d * (ok["dynamic"] * prev_ok)], dim=1)
         new_hist["pose"] = torch.cat([cur, ok["dynamic"]], dim=1).double()
         return vb2[:, :NUM_JOINTS]
