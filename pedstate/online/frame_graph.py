@@ -252,7 +252,6 @@ class FrameStep(nn.Module):
         if [dims[g] for g in self.groups] != list(net.config.group_dims.values()):
             raise ValueError(f"the network's inputs {list(net.config.group_dims.values())} are not the groups "
                              f"{self.groups} of {cfg}")
-        self.pose_groups = [g for g in self.groups if g not in ("scale", "box")]
         self.cols = PoseColumns(cfg, self.groups)
         offset = dict(zip(self.groups, torch.cumsum(torch.tensor([0, *[dims[g] for g in self.groups]]), 0).tolist()))
         # the input's columns: the pose block, its dynamic columns, then scale and box in the groups' order
