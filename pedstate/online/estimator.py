@@ -223,7 +223,7 @@ class OnlineEstimator:
         rows = slice(first, first + n) if slots[-1] - first == n - 1 and (n < 3 or (np.diff(slots) == 1).all()) \
             else slots
         state, history = self.state[rows], self.history[rows]
-        if new.any():
+        if np.count_nonzero(new):  # a quarter of new.any()'s cost at one pedestrian
             if isinstance(rows, slice):  # views: copies first, the carried rows stay as they were until the step
                 state, history = state.copy(), history.copy()
             state[new], history[new] = 0.0, 0.0
@@ -271,8 +271,8 @@ class OnlineEstimator:
             if keypoints.shape != (n, 17, 3):
                 raise ValueError(f"frame {frame}: keypoints must be (N, 17, 3) for N={n} ids, got {keypoints.shape}")
             if self._graph:  # the graph only compares confidences with the threshold: finite and in range will do
-                if not (keypoints.max(initial=0.0) <= MAX_COORD and keypoints.min(initial=0.0) >= -MAX_COORD):
-                    keypoints = guard_keypoints(keypoints)  # NaN fails both comparisons
+                if not np.abs(keypoints).max(initial=0.0) <= MAX_COORD:  # NaN fails the comparison
+                    keypoints = guard_keypoints(keypoints)
             elif not (self.stream.jit and self._clean(keypoints)):  # compiled: no temporaries
                 keypoints = guard_keypoints(keypoints)
         if self.needs_box:
