@@ -1,12 +1,13 @@
 """The shipped model rebuilt (``python -m pedstate.pretrained [--output DIR] [--seeds ...] [override ...]``).
 
 Runs the default training with the ``scale`` group and averaged weights (``RECIPE``; then the
-overrides given) once per seed in ``SEEDS`` (one by default), merges the runs' best checkpoints into
-one network whose logits are their mean (``pedstate.model.ensemble``; one run: itself), fits its
-temperature on the validation split and drifted copies of it, scores it on the test split, exports it, and writes the six files of ``pedstate.pretrained``
-into a temporary directory, then puts them in place of the old ones only when all are written.
-Training on CPU is deterministic, so the same command gives the same files (tested on a small
-run). ``--runs`` takes finished runs of the recipe instead of training them again.
+overrides given) once per seed in ``SEEDS`` (one by default), merges the runs' best checkpoints
+into one network whose logits are their mean (``pedstate.model.ensemble``; one run: itself),
+fits its temperature on the validation split and drifted copies of it, scores it on the test
+split, exports it, and writes the six files of ``pedstate.pretrained`` into a temporary
+directory, then puts them in place of the old ones only when all are written. Training on CPU
+is deterministic, so the same command gives the same files (tested on a small run). ``--run``
+takes finished runs of the recipe instead of training them again.
 """
 
 from __future__ import annotations
@@ -73,7 +74,7 @@ def build(output: Path, overrides: list[str], seeds: tuple[int, ...] = SEEDS, ru
     output = Path(output)
     output.parent.mkdir(parents=True, exist_ok=True)
     with tempfile.TemporaryDirectory(prefix=".pretrained-", dir=output.parent) as tmp:
-        tmp = Path(tmp)
+        tmp, runs_given = Path(tmp), bool(runs)
         runs = [Path(r).resolve() for r in runs] if runs else train_runs(tmp, overrides, seeds)
         check_one_recipe(runs)
         records = [member_record(run) for run in runs]
@@ -109,7 +110,9 @@ def build(output: Path, overrides: list[str], seeds: tuple[int, ...] = SEEDS, ru
                    "evaluation": {k: v for k, v in tested.items()
                                   if k not in ("checkpoint", "data", "metrics", "majority_baseline")},
                    "members": records,
-                   "trained_by": "python -m pedstate.pretrained " + " ".join(overrides)}
+                   "trained_by": " ".join(["python -m pedstate.pretrained", *(
+                       [f"--run {r}" for r in runs] if runs_given else [f"--seeds {','.join(map(str, seeds))}"]),
+                       *overrides])}
         (new / "metrics.json").write_text(json.dumps(metrics, indent=2).replace(str(tmp), "<build>"))
         output.mkdir(exist_ok=True)
         for name in PRETRAINED_FILES:  # all six written: only now replace the old ones, each rename atomic
