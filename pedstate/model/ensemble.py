@@ -23,6 +23,7 @@ Example:
 from __future__ import annotations
 
 from dataclasses import asdict
+from pathlib import Path
 
 import torch
 
@@ -77,8 +78,6 @@ def merge_checkpoints(paths: list, output, labels: list[str] | None = None) -> d
     """Write the merge of the checkpoints at ``paths`` to ``output`` (written whole or not at all);
     returns its hyper_parameters: the first member's, with the merged net and ``ensemble``
     (each member's label, by default its checkpoint's path, and temperature)."""
-    from pathlib import Path
-
     from pedstate.atomic import replacing
     from pedstate.model.checkpoint import load_checkpoint
 

@@ -7,13 +7,17 @@ from pathlib import Path
 import numpy as np
 
 
-def session(model: str | Path | bytes, threads: int = 1):
-    """An ONNX Runtime CPU session of a file or serialised model on ``threads`` threads, fully optimised."""
+def session(model: str | Path | bytes, threads: int = 1, optimised_to: str | Path | None = None):
+    """An ONNX Runtime CPU session of a file or serialised model on ``threads`` threads, fully
+    optimised; ``optimised_to``: also write the optimised model there."""
     import onnxruntime as ort
 
     opts = ort.SessionOptions()
     opts.intra_op_num_threads = opts.inter_op_num_threads = threads
     opts.graph_optimization_level = ort.GraphOptimizationLevel.ORT_ENABLE_ALL
+    if optimised_to is not None:
+        opts.optimized_model_filepath = str(optimised_to)
+        opts.log_severity_level = 3  # not the note that this file is for this machine only: it is read once here
     return ort.InferenceSession(model if isinstance(model, bytes) else str(model), opts,
                                 providers=["CPUExecutionProvider"])
 
@@ -38,15 +42,10 @@ def optimised_nodes(model: str | Path | bytes) -> int:
     import tempfile
 
     import onnx
-    import onnxruntime as ort
 
     with tempfile.TemporaryDirectory() as folder:
-        opts = ort.SessionOptions()
-        opts.graph_optimization_level = ort.GraphOptimizationLevel.ORT_ENABLE_ALL
-        opts.optimized_model_filepath = str(Path(folder) / "optimised.onnx")
-        opts.log_severity_level = 3  # not the note that this file is for this machine only: it is read once here
-        ort.InferenceSession(model if isinstance(model, bytes) else str(model), opts, providers=["CPUExecutionProvider"])
-        return len(onnx.load(opts.optimized_model_filepath).graph.node)
+        session(model, optimised_to=Path(folder) / "optimised.onnx")
+        return len(onnx.load(Path(folder) / "optimised.onnx").graph.node)
 
 
 def floor_graph(state_size: int, history_size: int) -> bytes:

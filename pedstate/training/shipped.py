@@ -36,13 +36,9 @@ PER_RUN = ("seed", "paths", "resume", "ckpt_path")
 
 
 def train_runs(tmp: Path, overrides: list[str], seeds: tuple[int, ...]) -> list[Path]:
-    runs = []
-    for seed in seeds:
-        run = tmp / f"run-seed{seed}"
-        cmd = [sys.executable, "-m", "pedstate.train", *RECIPE, *overrides, f"seed={seed}", f"hydra.run.dir={run}"]
-        print("+", " ".join(cmd), flush=True)
-        subprocess.run(cmd, check=True)
-        runs.append(run)
+    runs = [tmp / f"run-seed{seed}" for seed in seeds]
+    for seed, run in zip(seeds, runs):
+        run_module("pedstate.train", *RECIPE, *overrides, f"seed={seed}", f"hydra.run.dir={run}")
     return runs
 
 
@@ -77,15 +73,10 @@ def build(output: Path, overrides: list[str], seeds: tuple[int, ...] = SEEDS, ru
         tmp, runs_given = Path(tmp), bool(runs)
         runs = [Path(r).resolve() for r in runs] if runs else train_runs(tmp, overrides, seeds)
         check_one_recipe(runs)
-        records = [member_record(run) for run in runs]
+        members = [best_checkpoint(run) for run in runs]
+        records = [member_record(run, best) for run, best in zip(runs, members)]
         new = tmp / "model"
         new.mkdir()
-        members = []
-        for run in runs:
-            best = sorted((run / "checkpoints").glob("best-*.ckpt"))
-            if not best:
-                raise RuntimeError(f"{run}: the training run wrote no best checkpoint")
-            members.append(best[-1])
         # laid out as a run (checkpoints/ beside config.yaml): calibrate and evaluate then use the runs' data
         ens = tmp / "ensemble"
         (ens / "checkpoints").mkdir(parents=True)
@@ -120,9 +111,16 @@ def build(output: Path, overrides: list[str], seeds: tuple[int, ...] = SEEDS, ru
     return metrics
 
 
-def member_record(run: Path) -> dict:
-    """What one member's run says of itself: its seed, best epoch, validation and test scores."""
+def best_checkpoint(run: Path) -> Path:
+    best = sorted((run / "checkpoints").glob("best-*.ckpt"))
+    if not best:
+        raise RuntimeError(f"{run}: the training run wrote no best checkpoint")
+    return best[-1]
+
+
+def member_record(run: Path, best: Path) -> dict:
+    """What one member's run says of itself: its seed, best checkpoint and epoch, validation and test scores."""
     m = json.loads((run / "metrics.json").read_text())
-    seed = OmegaConf.load(run / "config.yaml").get("seed")
-    return {"seed": seed, "checkpoint": Path(m.get("best_checkpoint") or "").name, "best_epoch": m.get("best_epoch"), "best_val": m.get("best_val"),
+    return {"seed": OmegaConf.load(run / "config.yaml").get("seed"), "checkpoint": best.name,
+            "best_epoch": m.get("best_epoch"), "best_val": m.get("best_val"),
             "test": {k: m.get("test", {}).get(k) for k in ("balanced_accuracy", "macro_f1", "loss")}}
