@@ -37,7 +37,10 @@ def calibration_bins(p: np.ndarray, y: np.ndarray, bins: int = 10):
 
 def expected_calibration_error(p: np.ndarray, y: np.ndarray, bins: int = 10) -> float:
     """Frame-weighted mean |P(walking) - observed walking fraction| over equal-width bins
-    (torchmetrics' ``BinaryCalibrationError``, L1 norm; the bins ``calibration_bins`` draws).
+    (torchmetrics' ``BinaryCalibrationError``, L1 norm). Its bins are those ``calibration_bins``
+    draws but for two things: P = 1 exactly is a bin of its own (the diagram folds it into the
+    last), and its edges are ``torch.linspace``'s, a float64 ulp from NumPy's at a few (with 10
+    bins 0.6 and 0.7), which moves only a P that sits exactly on such an edge.
 
     >>> round(expected_calibration_error(np.array([0.9, 0.9, 0.1, 0.1]), np.array([1, 0, 0, 0])), 3)
     0.25

@@ -5,10 +5,18 @@ from __future__ import annotations
 
 import numpy as np
 import torch
-import torchmetrics.functional.classification as F
 from torchmetrics import Metric
+from torchmetrics.functional.classification import (
+    binary_accuracy, binary_auroc, binary_average_precision, binary_confusion_matrix, binary_precision,
+    binary_precision_recall_curve, binary_recall, multilabel_f1_score, multilabel_precision, multilabel_recall)
 
 from pedstate.tracks.track import UNKNOWN
+
+# The label order of the per-class figures: 0 standing, 1 walking.
+CLASSES = ("standing", "walking")
+# What frame_metrics and defined give beside the scores: the frames' counts and the names a missing
+# class leaves undefined; in metrics.json, not charts (the counts are the same at every epoch).
+COUNTS = ("frames", "walking_fraction", "undefined")
 
 
 def frame_metrics(p_walking: torch.Tensor, target: torch.Tensor, threshold: float = 0.5) -> dict[str, float]:
@@ -27,20 +35,36 @@ def frame_metrics(p_walking: torch.Tensor, target: torch.Tensor, threshold: floa
     out = {"frames": float(len(y)), "walking_fraction": y.float().mean().item()}
     if len(y) == 0:
         return out
-    walk, stand = (p, y, threshold), (1 - p, 1 - y, 1 - threshold)
-    out["accuracy"] = F.binary_accuracy(*walk).item()
-    for name, (q, t, th) in {"walking": walk, "standing": stand}.items():
-        out[f"{name}_precision"] = F.binary_precision(q, t, th).item()
-        out[f"{name}_recall"] = F.binary_recall(q, t, th).item()
-        out[f"{name}_f1"] = F.binary_f1_score(q, t, th).item()
-    out["balanced_accuracy"] = 0.5 * (out["walking_recall"] + out["standing_recall"])
-    out["macro_f1"] = 0.5 * (out["walking_f1"] + out["standing_f1"])
+    out["accuracy"] = binary_accuracy(p, y, threshold).item()
+    preds, labels = class_predictions(p, threshold), torch.stack([1 - y, y], -1)
+    per_class = {"precision": multilabel_precision(preds, labels, len(CLASSES), average=None),
+                 "recall": multilabel_recall(preds, labels, len(CLASSES), average=None),
+                 "f1": multilabel_f1_score(preds, labels, len(CLASSES), average=None)}
+    for name, values in per_class.items():
+        out |= {f"{c}_{name}": v.item() for c, v in zip(CLASSES, values)}
+    # the unweighted means over both classes, in double precision (torchmetrics' "macro" takes the
+    # mean in float32, and leaves out a class neither predicted nor present)
+    out["balanced_accuracy"] = per_class["recall"].double().mean().item()
+    out["macro_f1"] = per_class["f1"].double().mean().item()
     if 0 < y.sum() < len(y):  # ranking metrics need both classes
-        out["auroc"] = F.binary_auroc(p, y).item()
+        out["auroc"] = binary_auroc(p, y).item()
         # each class's precision-recall curve summarised, that class ranked first
-        out["walking_average_precision"] = F.binary_average_precision(p, y).item()
-        out["standing_average_precision"] = F.binary_average_precision(1 - p, 1 - y).item()
+        out["walking_average_precision"] = binary_average_precision(p, y).item()
+        out["standing_average_precision"] = binary_average_precision(1 - p, 1 - y).item()
     return out
+
+
+def class_predictions(p: torch.Tensor, threshold: float = 0.5) -> torch.Tensor:
+    """(N, 2) 0/1: whether each frame is predicted standing (column 0) and walking (column 1).
+
+    Each class by its own probability above its own threshold, as a binary metric of that class
+    reads it: walking where P(walking) > threshold, standing where 1 - P(walking) > 1 - threshold
+    (a frame exactly at the threshold is neither).
+
+    >>> class_predictions(torch.tensor([0.9, 0.5, 0.2])).tolist()
+    [[0, 1], [0, 0], [1, 0]]
+    """
+    return torch.stack([(1 - p) > (1 - threshold), p > threshold], -1).long()
 
 
 # What needs frames of a class: without it these are undefined, not 0.
@@ -117,9 +141,8 @@ def confusion_matrix(p: np.ndarray, y: np.ndarray, threshold: float = 0.5) -> li
     >>> confusion_matrix(np.array([0.9, 0.2, 0.7, 0.1]), np.array([1, 1, 0, 0]))
     [[1, 1], [1, 1]]
     """
-    pred = (np.asarray(p) >= threshold).astype(np.int64)
-    counts = np.bincount(2 * np.asarray(y, np.int64) + pred, minlength=4)
-    return counts.reshape(2, 2).tolist()
+    pred = torch.from_numpy((np.asarray(p) >= threshold).astype(np.int64))  # walking from the threshold up
+    return binary_confusion_matrix(pred, torch.from_numpy(np.asarray(y, np.int64))).tolist()
 
 
 def precision_recall(p: np.ndarray, y: np.ndarray, threshold: float = 0.5) -> dict[str, dict]:
@@ -135,10 +158,10 @@ def precision_recall(p: np.ndarray, y: np.ndarray, threshold: float = 0.5) -> di
     out = {}
     for name, score, target, th in (("walking", pt, yt, threshold), ("standing", 1 - pt, 1 - yt, 1 - threshold)):
         if 0 < int(target.sum()) < len(target):
-            prec, rec, _ = F.binary_precision_recall_curve(score, target)
+            prec, rec, _ = binary_precision_recall_curve(score, target)
             out[name] = {"precision": prec.numpy(), "recall": rec.numpy(),
-                         "average_precision": F.binary_average_precision(score, target).item(),
+                         "average_precision": binary_average_precision(score, target).item(),
                          "chance": target.float().mean().item(),
-                         "at_threshold": (F.binary_precision(score, target, th).item(),
-                                          F.binary_recall(score, target, th).item())}
+                         "at_threshold": (binary_precision(score, target, th).item(),
+                                          binary_recall(score, target, th).item())}
     return out

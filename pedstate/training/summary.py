@@ -12,10 +12,7 @@ Example:
 
 from __future__ import annotations
 
-
-def _f(m: dict, key: str) -> str:
-    v = m.get(key)
-    return "n/a" if v is None else f"{v:.3f}"
+from pedstate.metrics.format import NOT_AVAILABLE, format_metric
 
 
 def duration(seconds: float) -> str:
@@ -35,13 +32,14 @@ def run_summary(metrics: dict, seconds: float, objective: str = "val/balanced_ac
     name = objective.removeprefix("val/")
     best = metrics.get("best_val", {})
     epoch = metrics.get("best_epoch")
-    lines = [f"best epoch {'n/a' if epoch is None else epoch} of {metrics.get('epochs', '?')}: "
-             f"val {name.replace('_', ' ')} {_f(best, name)}"]
+    lines = [f"best epoch {NOT_AVAILABLE if epoch is None else epoch} of {metrics.get('epochs', '?')}: "
+             f"val {name.replace('_', ' ')} {format_metric(best, name)}"]
     test, base = metrics.get("test"), metrics.get("majority_baseline", {})
     if test:
+        (ba, f1), (base_ba, base_f1) = ([format_metric(m, k) for k in ("balanced_accuracy", "macro_f1")]
+                                        for m in (test, base))
         lines.append(f"test ({int(test.get('frames', 0)):,} frames, checkpoint {metrics.get('tested_checkpoint')}): "
-                     f"balanced accuracy {_f(test, 'balanced_accuracy')}, macro F1 {_f(test, 'macro_f1')}; "
-                     f"majority baseline {_f(base, 'balanced_accuracy')}, {_f(base, 'macro_f1')}")
+                     f"balanced accuracy {ba}, macro F1 {f1}; majority baseline {base_ba}, {base_f1}")
     else:
         lines.append("test: not run (test=false)")
     lines.append(f"wall time {duration(seconds)}")
