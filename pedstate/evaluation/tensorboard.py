@@ -14,8 +14,8 @@ Example:
 
 from __future__ import annotations
 
-# Counts of the frames scored: in metrics.json, not charts.
-COUNTS = ("frames", "walking_fraction", "undefined")
+from pedstate.metrics.frame_metrics import COUNTS
+
 SLICE_METRICS = ("balanced_accuracy", "walking_recall", "standing_recall", "auroc")
 
 
@@ -49,8 +49,20 @@ def evaluation_scalars(result: dict, prefix: str = "test") -> dict[str, float]:
 
 
 def summary_writers(targets) -> list:
-    """SummaryWriters from writers or from Lightning TensorBoard loggers (their ``experiment``)."""
-    return [t.experiment if hasattr(t, "experiment") and not hasattr(t, "add_scalar") else t for t in targets]
+    """The SummaryWriters of ``targets``: a writer as it is, a Lightning TensorBoard logger's
+    ``experiment``; other loggers (CSV) are left out, and every logger off rank 0 (where Lightning
+    hands out a stand-in)."""
+    from lightning.pytorch.loggers import TensorBoardLogger
+    from lightning.pytorch.utilities import rank_zero_only
+
+    out = []
+    for t in targets:
+        if isinstance(t, TensorBoardLogger):
+            if rank_zero_only.rank == 0:
+                out.append(t.experiment)
+        elif hasattr(t, "add_scalar"):
+            out.append(t)
+    return out
 
 
 def log_scalars(writers, scalars: dict[str, float], step: int = 0) -> None:

@@ -6,17 +6,15 @@ from functools import partial
 
 import lightning as L
 import torch
-import torch.nn.functional as F
 from lightning.pytorch.trainer.states import TrainerFn
+from torch.nn.functional import cross_entropy
 
 from pedstate.metrics import FrameMetrics
-from pedstate.metrics.frame_metrics import majority_baseline
+from pedstate.metrics.frame_metrics import COUNTS, majority_baseline
 from pedstate.model import MotionStateNet
 from pedstate.model.checkpoint import with_temperature
 from pedstate.tracks.track import UNKNOWN
 
-# Counts of the frames scored: in metrics.json, not charts (the same at every epoch).
-COUNTS = ("frames", "walking_fraction")
 # What training windows show per epoch beside the loss (thresholded figures, no ranking).
 TRAIN_METRICS = ("balanced_accuracy", "walking_recall", "standing_recall", "macro_f1")
 
@@ -54,7 +52,7 @@ class MotionStateModule(L.LightningModule):
         keep = labels != UNKNOWN
         if not keep.any():  # a batch with no labelled frame trains nothing, and is no NaN
             return logits.sum() * 0.0
-        return F.cross_entropy(logits[keep], labels[keep], weight=self.class_weights)
+        return cross_entropy(logits[keep], labels[keep], weight=self.class_weights)
 
     def training_step(self, batch, _):
         logits = self(batch)

@@ -6,7 +6,7 @@ epochs). The figures of the tested network, one point each (the best checkpoint'
 metrics, the test metrics and figures, the calibration), are gathered under ``RESULTS``, named to
 sort after them. CUSTOM SCALARS holds train against val on one chart each (``LAYOUT``).
 
-One HPARAMS session per run (TensorBoard's own hparams protos, ``summary_v2``), named by its run
+One HPARAMS session per run (TensorBoard's hparams API, ``summary_v2``), named by its run
 directory (a multirun job by its sweep's and its own): the composed config's settings, flattened,
 with their real type (a bool stays a bool, a list becomes its text), less what compares no runs:
 Hydra's ``_target_`` / ``_partial_`` / ``_convert_``, paths, and values the config copies from
@@ -28,12 +28,12 @@ Example:
 
 from __future__ import annotations
 
-import time
 from pathlib import Path
 
 from lightning.pytorch.loggers import TensorBoardLogger as LightningTensorBoardLogger
-from lightning.pytorch.utilities import rank_zero_only
 from omegaconf import DictConfig, ListConfig, OmegaConf
+
+from pedstate.evaluation.tensorboard import summary_writers
 
 # The one-point results' group: after train/ and val/ in TensorBoard's order (digits and "/"
 # first, then by character), so the curves open on top.
@@ -129,16 +129,8 @@ def session_name(run_dir: str | Path) -> str:
     return f"{run_dir.parent.name}/{run_dir.name}" if run_dir.name.isdigit() else run_dir.name
 
 
-def writers(loggers) -> list:
-    """The SummaryWriters of the TensorBoard loggers among ``loggers`` (none off rank 0, where
-    Lightning hands out a stand-in)."""
-    if rank_zero_only.rank != 0:
-        return []
-    return [lg.experiment for lg in loggers if isinstance(lg, LightningTensorBoardLogger)]
-
-
-def _write(writer, summary, step: int = 0) -> None:
-    writer._get_file_writer().add_summary(summary, step)  # as Lightning's own log_hyperparams does
+# The SummaryWriters of a run's loggers: the evaluation's factory, under the name training.run uses.
+writers = summary_writers
 
 
 def overridden(key: str, overrides) -> bool:
@@ -152,15 +144,6 @@ def overridden(key: str, overrides) -> bool:
     """
     names = [o.lstrip("+~").split("=", 1)[0] for o in overrides]
     return any(key == n or key.startswith(n + ".") for n in names)
-
-
-def _hparams_summary(data):
-    from tensorboard.compat.proto.summary_pb2 import Summary
-    from tensorboard.plugins.hparams import metadata
-
-    tag = metadata.EXPERIMENT_TAG if data.HasField("experiment") else metadata.SESSION_END_INFO_TAG
-    return Summary(value=[Summary.Value(tag=tag, tensor=metadata.NULL_TENSOR,
-                                        metadata=metadata.create_summary_metadata(data))])
 
 
 def column_order(key: str, overrides) -> int:
@@ -179,25 +162,18 @@ def start_session(loggers, cfg: DictConfig, overrides=(), name: str | None = Non
 
     The keys the command line set (a sweep's varying settings) are marked as differing, which the
     HPARAMS tab shows first. Returns the hyperparameters."""
-    from tensorboard.plugins.hparams import api_pb2, metadata, plugin_data_pb2
-    from tensorboard.plugins.hparams import summary_v2 as hp
+    from pedstate.training.hparams import add_summary, experiment_summary, session_start_summary
 
     params = flat_config(cfg) | {"overrides": " ".join(overrides) or "(none)"}
     params = dict(sorted(params.items(), key=lambda kv: column_order(kv[0], overrides)))
-    kind = {bool: api_pb2.DATA_TYPE_BOOL, str: api_pb2.DATA_TYPE_STRING}
-    experiment = api_pb2.Experiment(
-        hparam_infos=[api_pb2.HParamInfo(name=k, type=kind.get(type(v), api_pb2.DATA_TYPE_FLOAT64),
-                                         differs=k == "overrides" or overridden(k, overrides))
-                      for k, v in params.items()],
-        metric_infos=[api_pb2.MetricInfo(name=api_pb2.MetricName(tag=results_tag(m)), display_name=m)
-                      for m in SESSION_METRICS])
-    data = plugin_data_pb2.HParamsPluginData(version=metadata.PLUGIN_DATA_VERSION, experiment=experiment)
+    experiment = experiment_summary(params, [k for k in params if k == "overrides" or overridden(k, overrides)],
+                                    metrics={results_tag(m): m for m in SESSION_METRICS})
     for lg in loggers:
         if isinstance(lg, LightningTensorBoardLogger):
             lg.log_hyperparams(params)  # hparams.yaml holds the same keys (no summary: no metrics given)
-    for writer in writers(loggers):
-        _write(writer, _hparams_summary(data))
-        _write(writer, hp.hparams_pb(params, trial_id=name, start_time_secs=time.time()))
+    for writer in summary_writers(loggers):
+        add_summary(writer, experiment)
+        add_summary(writer, session_start_summary(params, name))
         writer.add_text("config", "```yaml\n" + OmegaConf.to_yaml(cfg, resolve=True) + "```", 0)
         writer.add_custom_scalars(LAYOUT)
         writer.flush()
@@ -243,13 +219,12 @@ def end_session(loggers, metrics: dict, step: int, summary: str) -> None:
     the summary and every one-point figure as text entries ``summary`` and ``results``, and close
     the HPARAMS session as succeeded."""
     from tensorboard.backend.event_processing.event_accumulator import EventAccumulator
-    from tensorboard.plugins.hparams import api_pb2, metadata, plugin_data_pb2
+
+    from pedstate.training.hparams import add_summary, session_end_summary
 
     scalars = result_scalars(metrics)
-    end = plugin_data_pb2.HParamsPluginData(
-        version=metadata.PLUGIN_DATA_VERSION,
-        session_end_info=plugin_data_pb2.SessionEndInfo(status=api_pb2.STATUS_SUCCESS, end_time_secs=time.time()))
-    for writer in writers(loggers):
+    end = session_end_summary()
+    for writer in summary_writers(loggers):
         for k, v in scalars.items():
             writer.add_scalar(k, v, step)
         writer.flush()
@@ -258,5 +233,5 @@ def end_session(loggers, metrics: dict, step: int, summary: str) -> None:
         logged = {t: ea.Scalars(t)[-1].value for t in ea.Tags()["scalars"] if t.startswith(RESULTS + "/")}
         writer.add_text("results", results_table(logged | scalars), step)
         writer.add_text("summary", summary, step)
-        _write(writer, _hparams_summary(end), step)
+        add_summary(writer, end, step)
         writer.flush()
