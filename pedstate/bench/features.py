@@ -1,81 +1,19 @@
 """Feature extraction speed: the vectorised path against a straightforward per-frame loop.
 
 Both compute the paper's four pose groups (position, distance, angle, angle_dynamic) on
-the same JAAD-length tracks, one thread (NumPy's element-wise loops do not thread).
-``per_frame_extract`` is also the reference the tests check the vectorised path against.
+the same JAAD-length tracks, one thread (NumPy's element-wise loops do not thread). The loop
+is ``pedstate.features.reference.per_frame_extract``, also the tests' reference.
 """
 
 from __future__ import annotations
 
-import math
-
-import numpy as np
-
 from pedstate.bench.timing import load_average, timed
 from pedstate.features import FeatureConfig, extract
 from pedstate.features.groups import extract_many
-from pedstate.features.pose import CROSS, HIP_FLOOR, LIMB_JOINTS, MIN_HEIGHT, PAIRS, SEGMENTS
+from pedstate.features.reference import per_frame_extract
 from pedstate.synthetic.workload import gait_tracks
-from pedstate.tracks.keypoints import J
-from pedstate.tracks.track import Track
 
 TARGET_FPS = 1e6
-
-
-def _wrap(a: float) -> float:
-    return (a + math.pi) % (2 * math.pi) - math.pi
-
-
-def _frame(kp: np.ndarray, ok: list[bool]) -> tuple[list, list, list, list, list]:
-    """One frame's position, distance, raw angles and validities, joint by joint."""
-    ys = [kp[j][1] for j in range(len(kp)) if ok[j]]
-    H = max(max(ys) - min(ys), MIN_HEIGHT) if len(ys) >= 2 else MIN_HEIGHT
-    ls, rs = J["l_shoulder"], J["r_shoulder"]
-    nx, ny, neck_ok = (kp[ls][0] + kp[rs][0]) / 2, (kp[ls][1] + kp[rs][1]) / 2, ok[ls] and ok[rs]
-    pos = []
-    for j in LIMB_JOINTS:
-        keep = ok[j] and neck_ok
-        pos += [(kp[j][0] - nx) / H if keep else 0.0, (kp[j][1] - ny) / H if keep else 0.0]
-    lh, rh = J["l_hip"], J["r_hip"]
-    hip = math.hypot(kp[lh][0] - kp[rh][0], kp[lh][1] - kp[rh][1]) if ok[lh] and ok[rh] else 0.0
-    hip = max(hip, HIP_FLOOR * H)
-    norms, dxs, dys, d_ok = [], [], [], []
-    for a, b in PAIRS:
-        both = ok[a] and ok[b]
-        dx, dy = kp[a][0] - kp[b][0], kp[a][1] - kp[b][1]
-        norms.append(math.hypot(dx, dy) / hip if both else 0.0)
-        dxs.append(dx / H if both else 0.0)
-        dys.append(dy / H if both else 0.0)
-        d_ok.append(both)
-    seg = [math.atan2(-(kp[b][1] - kp[a][1]), kp[b][0] - kp[a][0]) for a, b in SEGMENTS + CROSS]
-    seg_ok = [ok[a] and ok[b] for a, b in SEGMENTS + CROSS]
-    ang = seg[:8] + [_wrap(seg[i] - seg[i + 4]) for i in range(4)] + seg[8:]
-    a_ok = seg_ok[:8] + [seg_ok[i] and seg_ok[i + 4] for i in range(4)] + seg_ok[8:]
-    ang = [a if k else 0.0 for a, k in zip(ang, a_ok)]
-    return pos, norms + dxs + dys, d_ok * 3, ang, a_ok
-
-
-def per_frame_extract(track: Track, cfg: FeatureConfig) -> dict[str, np.ndarray]:
-    """The pose groups computed the obvious way: a Python loop over frames and joints."""
-    rows = {g: [] for g in ("position", "distance", "angle", "angle_dynamic")}
-    prev = None
-    for t in range(len(track)):
-        kp = track.keypoints[t].tolist()
-        ok = [bool(track.pose_mask[t]) and c >= cfg.conf_threshold for _, _, c in kp]
-        pos, dist, d_ok, ang, a_ok = _frame(kp, ok)
-        rows["position"].append(pos)
-        rows["angle"].append([math.sin(a) * k for a, k in zip(ang, a_ok)] +
-                             [math.cos(a) * k for a, k in zip(ang, a_ok)])
-        if prev is None:
-            dd, da = [0.0] * 12, [0.0] * 16
-        else:
-            pd, pdok, pa, paok = prev
-            dd = [x - y if k and pk else 0.0 for x, y, k, pk in zip(dist, pd, d_ok, pdok)]
-            da = [_wrap(x - y) if k and pk else 0.0 for x, y, k, pk in zip(ang, pa, a_ok, paok)]
-        rows["distance"].append(dist + dd if cfg.dynamic else dist)
-        rows["angle_dynamic"].append(da)
-        prev = dist, d_ok, ang, a_ok
-    return {g: np.array(rows[g], np.float32).reshape(len(track), -1) for g in cfg.groups}
 
 
 # The terminal table's columns (the JSON has every figure).

@@ -32,10 +32,10 @@ def valid_joints(kp: np.ndarray, conf_threshold: float) -> np.ndarray:
     return kp[..., 2] >= conf_threshold
 
 
-# Speed: each public function below is a thin wrapper over a joint-major twin (``*_rows``)
-# that takes x, y, valid as (17, T) C-contiguous rows and returns (d, T) rows, so NumPy's
-# loops run along time instead of over 2-long coordinate axes, and joint gathers are row
-# copies. ``extract_many`` transposes once per block of tracks and stays joint-major to the end.
+# Speed: the features are computed joint-major (``*_rows``): x, y, valid as (17, T) C-contiguous
+# rows in, (d, T) rows out, so NumPy's loops run along time instead of over 2-long coordinate
+# axes, and joint gathers are row copies. ``extract_many`` transposes once per block of tracks
+# and stays joint-major to the end; ``angles`` is the one frame-major (T, d) form.
 def planar(kp: np.ndarray) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
     """(T, 17, 3) keypoints -> x, y, confidence, each (17, T) C-contiguous."""
     return tuple(np.ascontiguousarray(kp[..., c].T) for c in range(3))
@@ -51,32 +51,17 @@ def rows_to_frames(x: np.ndarray) -> np.ndarray:
     return np.ascontiguousarray(x.T)
 
 
-def pose_height(kp: np.ndarray, valid: np.ndarray) -> np.ndarray:
-    """H: height of the box spanned by the valid keypoints, (T,), floored at 1 px."""
-    _, y, v = _rows(kp, valid)
-    return pose_height_rows(y, v)
-
-
 def pose_height_rows(y, v):
+    """H: height of the box spanned by the valid keypoints, (T,), floored at 1 px."""
     top = np.where(v, y, np.inf).min(axis=0)
     bottom = np.where(v, y, -np.inf).max(axis=0)
     h = np.where(np.count_nonzero(v, axis=0) >= 2, bottom - top, 0.0)
     return np.maximum(h, MIN_HEIGHT).astype(np.float32)
 
 
-def neck(kp: np.ndarray, valid: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
-    """Midpoint of the shoulders (COCO-17 has no neck joint) and its validity."""
-    ls, rs = J["l_shoulder"], J["r_shoulder"]
-    ok = valid[:, ls] & valid[:, rs]
-    return 0.5 * (kp[:, ls, :2] + kp[:, rs, :2]), ok
-
-
-def position(kp: np.ndarray, valid: np.ndarray, H: np.ndarray) -> np.ndarray:
-    """Arm and leg joints relative to the neck, divided by H: (T, 20)."""
-    return rows_to_frames(position_rows(*_rows(kp, valid), H))
-
-
 def position_rows(x, y, v, H):
+    """Arm and leg joints relative to the neck (the shoulders' midpoint: COCO-17 has no neck
+    joint), divided by H: (20, T), rows x, y per joint."""
     ls, rs = J["l_shoulder"], J["r_shoulder"]
     keep = v[LIMB_JOINTS] & (v[ls] & v[rs])
     out = np.empty((len(LIMB_JOINTS), 2, x.shape[1]), np.float32)  # rows x0, y0, x1, y1, ...
@@ -86,13 +71,8 @@ def position_rows(x, y, v, H):
     return out.reshape(2 * len(LIMB_JOINTS), x.shape[1])
 
 
-def distance(kp: np.ndarray, valid: np.ndarray, H: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
-    """Left/right separations |d| / hip width, dx / H, dy / H per pair (T, 12), and validity."""
-    d, ok = distance_rows(*_rows(kp, valid), H)
-    return rows_to_frames(d), rows_to_frames(ok)
-
-
 def distance_rows(x, y, v, H):
+    """Left/right separations |d| / hip width, dx / H, dy / H per pair (12, T), and validity."""
     a, b = np.array(PAIRS).T
     dx, dy = x[a] - x[b], y[a] - y[b]
     lh, rh = J["l_hip"], J["r_hip"]

@@ -97,7 +97,8 @@ def compare(sample: Path, annotations: Path, min_iou: float = 0.3, **linking) ->
     ``linking`` keyword arguments of ``link_detections``), then totals."""
     from functools import partial
 
-    from pedstate.tracks.linking import link_detections, link_greedy
+    from pedstate.tracks.greedy_linking import link_greedy
+    from pedstate.tracks.linking import link_detections
     from pedstate.tracks.openpose import read_openpose
 
     videos = sorted(d for d in Path(sample).iterdir() if d.is_dir())

@@ -14,9 +14,9 @@ maximising a similarity that combines
 
 A track missed by the detector for up to ``max_gap`` frames is continued when it is found
 again (a restarted track would restart the model's recurrent state). Linking only ever looks
-at past frames, so it runs online beside the estimator. ``link_greedy`` is the earlier
-frame-to-frame greedy IoU linking, kept as the baseline that ``pedstate.tracks.link_quality``
-measures against.
+at past frames, so it runs online beside the estimator. The earlier frame-to-frame greedy
+IoU linking is ``pedstate.tracks.greedy_linking``: the baseline that ``link_quality`` measures
+this one against.
 """
 
 from __future__ import annotations
@@ -29,7 +29,7 @@ import numpy as np
 
 from pedstate.errors import InputError
 from pedstate.tracks.detections import Detection
-from pedstate.tracks.matching import greedy_pairs, iou
+from pedstate.tracks.matching import iou
 from pedstate.tracks.track import UNKNOWN, Track
 
 # COCO's per-joint OKS constants (keypoint localisation spread, as a fraction of object scale).
@@ -143,7 +143,7 @@ def link_detections(detections: list[Detection], min_similarity: float = 0.3, ma
     """
     check_linking(max_gap, min_similarity, min_length)
     kept = [m for m in link_members(detections, min_similarity, max_gap, iou_weight) if len(m) >= min_length]
-    return _tracks(kept, video, image_width)
+    return members_to_tracks(kept, video, image_width)
 
 
 def link_members(detections: list[Detection], min_similarity: float = 0.3, max_gap: int = 12,
@@ -174,40 +174,9 @@ def link_members(detections: list[Detection], min_similarity: float = 0.3, max_g
     return [t.members for t in tracks]
 
 
-def link_greedy(detections: list[Detection], min_iou: float = 0.3, max_gap: int = 0,
-                video: str = "video", image_width: float = 1920.0) -> list[Track]:
-    """The earlier linking: each track continued by the detection overlapping its last box most
-    (greedy by descending IoU, at least ``min_iou``), ended after ``max_gap`` frames without one.
-
-    Example:
-        >>> kp = np.zeros((17, 3), np.float32)
-        >>> dets = [Detection(f, np.array([10 + f, 0, 30 + f, 60], np.float32), kp) for f in range(5)]
-        >>> dets += [Detection(f, np.array([500, 0, 520, 60], np.float32), kp) for f in range(2, 5)]
-        >>> [(t.track_id, len(t)) for t in link_greedy(dets)]
-        [('0', 5), ('1', 3)]
-    """
-    by_frame: dict[int, list[Detection]] = defaultdict(list)
-    for d in detections:
-        by_frame[d.frame].append(d)
-    members: list[list[Detection]] = []  # per track, its detections in frame order
-    alive: list[int] = []  # indices into members
-    for frame in sorted(by_frame):
-        dets = by_frame[frame]
-        alive = [k for k in alive if frame - members[k][-1].frame <= max_gap + 1]
-        used = np.zeros(len(dets), bool)
-        if alive:
-            last = np.stack([members[k][-1].box for k in alive])
-            r, c = greedy_pairs(iou(last, np.stack([d.box for d in dets])), min_iou)
-            for k, j in zip(r, c):
-                members[alive[k]].append(dets[j])
-            used[c] = True
-        for j in np.flatnonzero(~used):
-            alive.append(len(members))
-            members.append([dets[j]])
-    return _tracks(members, video, image_width)
-
-
-def _tracks(members: list[list[Detection]], video: str, image_width: float) -> list[Track]:
+def members_to_tracks(members: list[list[Detection]], video: str, image_width: float) -> list[Track]:
+    """Each list of detections as one Track of ``video``: ids "0", "1", ... in the lists' order,
+    labels UNKNOWN."""
     return [Track(video, str(i), np.array([d.frame for d in m]), np.stack([d.keypoints for d in m]),
                   np.stack([d.box for d in m]), np.full(len(m), UNKNOWN), np.ones(len(m), bool),
                   image_width=image_width)

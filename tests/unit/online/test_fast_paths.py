@@ -5,10 +5,10 @@ from __future__ import annotations
 import numpy as np
 import pytest
 
-from pedstate.bench.features import per_frame_extract
 from pedstate.features import FeatureConfig, extract
 from pedstate.features.groups import extract_many
 from pedstate.features.pose import wrap
+from pedstate.features.reference import per_frame_extract
 from pedstate.sequences import TrackFeatures
 from pedstate.synthetic.workload import gait_tracks
 from tests.helpers.tracks import make_track

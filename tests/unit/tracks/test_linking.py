@@ -10,7 +10,8 @@ import pytest
 
 from pedstate.tracks.detections import Detection
 from pedstate.tracks.link_quality import compare, main, score_linking
-from pedstate.tracks.linking import link_detections, link_greedy, oks
+from pedstate.tracks.greedy_linking import link_greedy
+from pedstate.tracks.linking import link_detections, oks
 from tests.helpers.tracks import SHARED, make_track
 
 
