@@ -23,7 +23,7 @@ from omegaconf import OmegaConf
 from pedstate.cli import register_resolvers
 from pedstate.locations import config_dir
 from pedstate.synthetic.workload import JAAD_TRAIN_FRAMES
-from pedstate.training.run import build
+from pedstate.training.run import datamodule_and_module
 
 # CPU time of this process (all its threads): on a shared machine wall time measures the
 # neighbours too. Wall-clock figures are reported beside it.
@@ -109,10 +109,10 @@ def step_rows(tmp: Path, quick: bool) -> list[dict]:
                  "+trainer.enable_checkpointing=false")
     plain, plain_w, lit, lit_w = [], [], [], []
     for _ in range(rounds):  # alternated, so drifting load on a shared machine hits both alike
-        t, w = plain_loop(*build(cfg), steps)
+        t, w = plain_loop(*datamodule_and_module(cfg), steps)
         plain += t[skip:]
         plain_w += w[skip:]
-        dm, module = build(cfg)
+        dm, module = datamodule_and_module(cfg)
         timer = StepTimer()
         trainer(cfg, timer).fit(module, datamodule=dm)
         t, w = timer.iterations(skip)
@@ -137,7 +137,7 @@ def recipe_row(tmp: Path, quick: bool) -> dict:
     train = 20_000 if quick else JAAD_TRAIN_FRAMES
     cfg = config(tmp / "recipe", {"train_frames": train}, "experiment=paper", f"trainer.max_epochs={epochs}")
     wall, cpu = time.perf_counter(), clock()
-    dm, module = build(cfg)
+    dm, module = datamodule_and_module(cfg)
     setup = time.perf_counter() - wall
     timers = StepTimer(time.perf_counter), StepTimer(clock)
     trainer(cfg, *timers).fit(module, datamodule=dm)

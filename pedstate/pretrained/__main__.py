@@ -32,9 +32,9 @@ def main(argv=None) -> int:
     ap.add_argument("overrides", nargs="*", help="training overrides, e.g. data.num_videos=120")
     args = ap.parse_args(argv)
     with user_facing("train"):
-        from pedstate.training.shipped import SEEDS, build
+        from pedstate.training.shipped import SEEDS, build_shipped
 
-        metrics = build(args.output, args.overrides, args.seeds or SEEDS, args.runs)
+        metrics = build_shipped(args.output, args.overrides, args.seeds or SEEDS, args.runs)
     test = metrics.get("test", {})
     print(f"wrote {', '.join(PRETRAINED_FILES)} to {args.output}; test balanced accuracy {test.get('balanced_accuracy')}")
     return 0

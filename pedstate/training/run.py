@@ -41,7 +41,7 @@ warnings.filterwarnings("ignore", message=r"The number of training batches .* is
 warnings.filterwarnings("ignore", message=r"You're resuming from a checkpoint that ended before the epoch ended")
 
 
-def build(cfg: DictConfig) -> tuple[PoseDataModule, MotionStateModule]:
+def datamodule_and_module(cfg: DictConfig) -> tuple[PoseDataModule, MotionStateModule]:
     features = instantiate(cfg.features)
     source = instantiate(cfg.data)
     check_poses_for(source, features)
@@ -148,7 +148,7 @@ def train(cfg: DictConfig, overrides: list[str] = ()) -> float | None:
     L.seed_everything(cfg.seed, workers=True)
     if not cfg.get("resume"):
         (out / "config.yaml").write_text(OmegaConf.to_yaml(cfg, resolve=True))
-    dm, module = build(cfg)
+    dm, module = datamodule_and_module(cfg)
     if cfg.get("init_weights"):
         if cfg.ckpt_path:
             raise ValueError("init_weights and ckpt_path both given: init_weights starts a new run from a "

@@ -61,7 +61,8 @@ def run_module(module: str, *args: str) -> None:
     subprocess.run(cmd, check=True)
 
 
-def build(output: Path, overrides: list[str], seeds: tuple[int, ...] = SEEDS, runs: list[Path] | None = None) -> dict:
+def build_shipped(output: Path, overrides: list[str], seeds: tuple[int, ...] = SEEDS,
+                  runs: list[Path] | None = None) -> dict:
     """Train (or take ``runs``), merge, calibrate, test, export; write PRETRAINED_FILES into
     ``output``; returns the metrics written."""
     from pedstate.model.ensemble import merge_checkpoints
