@@ -47,19 +47,21 @@ class FastNet:
         self.state_size = self.layers * H * (2 if self.lstm else 1)
         self.emb_w, self.emb_b = w["emb_w"], w["emb_b"]
         self.blocks = blocks(self.emb_w)
-        self.wi, self.wh, self.b = [], [], []
+        # Per layer (w_i (K, G), w_h (H, G), b): the input and hidden gate matrices and the bias. Plain
+        # tuples, as the tile buffers below and _SGEMM: numba types those in C at each call, a
+        # NamedTuple in Python (~1 us each, where a 17-row GRU layer takes ~12 us).
+        self.rnn = []
         for l in range(self.layers):
             W, b = w[f"rnn_w{l}"], w[f"rnn_b{l}"]
             din = len(W) - H
             if self.lstm:  # gates i, f, g, o
-                self.wi.append(np.ascontiguousarray(W[:din])), self.wh.append(np.ascontiguousarray(W[din:]))
+                self.rnn.append((np.ascontiguousarray(W[:din]), np.ascontiguousarray(W[din:]), b))
             else:  # fused columns r, z, n(input), n(hidden) -> input (r, z, n), hidden (r, z, n)
-                self.wi.append(np.ascontiguousarray(W[:din, :3 * H]))
-                self.wh.append(np.ascontiguousarray(np.concatenate([W[din:, :2 * H], W[din:, 3 * H:]], 1)))
-            self.b.append(b)
+                w_h = np.concatenate([W[din:, :2 * H], W[din:, 3 * H:]], 1)
+                self.rnn.append((np.ascontiguousarray(W[:din, :3 * H]), np.ascontiguousarray(w_h), b))
         self.head_w, self.head_b = w["head_w"][:, None].copy(), np.float32(w["head_b"].item())  # (H, 1)
         G = (4 if self.lstm else 3) * H
-        self.tile = [np.zeros((TILE, G), np.float32), np.zeros((TILE, G), np.float32), np.zeros((TILE, H), np.float32)]
+        self.tile = tuple(np.zeros((TILE, width), np.float32) for width in (G, G, H))  # gi, gh, h of one tile
         self.capacity = 0
         self._grow(capacity)
         t = time.perf_counter()  # numba compiles on first call: now (both paths), not on the first frames
@@ -101,16 +103,16 @@ class FastNet:
         for l in range(L):
             out, cols = self.out[l][:n], (l * H, (L + l) * H)  # h, and an LSTM's c, in the state rows
             if n > SMALL and _layer is not None:
-                _layer(inp, self.wi[l], self.wh[l], self.b[l], state, slots, *cols, self.lstm, out, *self.tile, *_SGEMM)
+                _layer(inp, self.rnn[l], state, slots, cols, self.lstm, out, self.tile, _SGEMM)
             else:
-                h, gi, gh = self.h[l][:n], self.gi[:n], self.gh[:n]
+                (w_i, w_h, b), h, gi, gh = self.rnn[l], self.h[l][:n], self.gi[:n], self.gh[:n]
                 kernels.gather(state, slots, cols[0], h)
-                mm(inp, self.wi[l], gi)
-                mm(h, self.wh[l], gh)
+                mm(inp, w_i, gi)
+                mm(h, w_h, gh)
                 if self.lstm:
-                    kernels.lstm_cell(gi, gh, self.b[l], state, slots, *cols, out)
+                    kernels.lstm_cell(gi, gh, b, state, slots, *cols, out)
                 else:
-                    kernels.gru_cell(gi, gh, self.b[l], h, state, slots, cols[0], out)
+                    kernels.gru_cell(gi, gh, b, h, state, slots, cols[0], out)
             inp = out
         logit, p = self.logit[:n], np.empty(n, np.float32)
         mm(inp, self.head_w, logit)
@@ -189,24 +191,29 @@ if kernels.AVAILABLE:
     _sgemm32, _sgemm64 = _sgemm_at(32), _sgemm_at(64)
 
 
-def _layer_py(a, w_i, w_h, b, state, slots, col, ccol, lstm, out, gi, gh, h, sgemm, ilp64):
+def _layer_py(a, layer, state, slots, cols, lstm, out, tile, sgemm):
     """One RNN layer for rows ``slots``, TILE at a time: a (N, K) C-contiguous layer input (the
-    sgemm calls take raw pointers), gates into the tile buffers gi, gh (TILE, G), h (TILE, H);
-    the new h to out (N, H) and the state rows (h at ``col``, an LSTM's c at ``ccol``). ``sgemm``,
-    ``ilp64``: the BLAS function's address and integer width (``_find_sgemm``)."""
+    sgemm calls take raw pointers), ``layer`` its weights (w_i, w_h, b), gates into the ``tile``
+    buffers (gi, gh (TILE, G), h (TILE, H)); the new h to out (N, H) and the state rows (h at
+    column ``cols[0]``, an LSTM's c at ``cols[1]``), through the BLAS function ``sgemm`` (address,
+    whether its integers are 64-bit: ``_find_sgemm``)."""
+    w_i, w_h, b = layer
+    gi, gh, h = tile
+    address, ilp64 = sgemm
+    col, ccol = cols
     G, H, K = gi.shape[1], h.shape[1], a.shape[1]
     for t0 in range(0, len(slots), TILE):
         m = min(TILE, len(slots) - t0)
         rows = slots[t0:t0 + m]
         if ilp64:
-            _sgemm64(sgemm, m, G, K, a[t0:].ctypes.data, w_i.ctypes.data, gi.ctypes.data)
+            _sgemm64(address, m, G, K, a[t0:].ctypes.data, w_i.ctypes.data, gi.ctypes.data)
         else:
-            _sgemm32(sgemm, m, G, K, a[t0:].ctypes.data, w_i.ctypes.data, gi.ctypes.data)
+            _sgemm32(address, m, G, K, a[t0:].ctypes.data, w_i.ctypes.data, gi.ctypes.data)
         kernels.gather(state, rows, col, h[:m])
         if ilp64:
-            _sgemm64(sgemm, m, G, H, h.ctypes.data, w_h.ctypes.data, gh.ctypes.data)
+            _sgemm64(address, m, G, H, h.ctypes.data, w_h.ctypes.data, gh.ctypes.data)
         else:
-            _sgemm32(sgemm, m, G, H, h.ctypes.data, w_h.ctypes.data, gh.ctypes.data)
+            _sgemm32(address, m, G, H, h.ctypes.data, w_h.ctypes.data, gh.ctypes.data)
         if lstm:
             kernels.lstm_cell(gi[:m], gh[:m], b, state, rows, col, ccol, out[t0:t0 + m])
         else:
