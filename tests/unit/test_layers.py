@@ -1,6 +1,7 @@
 """The import graph runs one way: each package imports only from the layers below it, and no two
 modules import each other (directly or round a longer loop). Read from the source with ``ast``;
-imports inside functions count as much as those at the top."""
+imports inside functions count as much as those at the top. A package's ``__main__`` stands in
+its package's layer (see ``runs_up``)."""
 
 from __future__ import annotations
 
@@ -29,8 +30,19 @@ LAYERS = [
     "reporting",    # sweeps read back, the report
     "cli",          # the command-line layer
 ]
-# The commands: each module here, and every package's __main__, may import anything below it.
+# The commands: each module here, and every module of these packages, may import anything below it.
 COMMANDS = {"train", "evaluate", "calibrate", "ensemble", "predict", "export", "report", "bench", "pretrained"}
+# A library package's __main__ (``python -m pedstate.<package>``) stands in its package's layer: it
+# may import its own package, the layers below, and the command-line layer every command shares.
+COMMAND_LINE = "cli"
+# Upward imports that are known and being moved out, each named with its reason. The entry goes
+# with its import; nothing new belongs here (move the code instead).
+KNOWN_UPWARD = {
+    # --compare reads a JAAD tree through data's JaadSource: it belongs to a command, not to the generator
+    "pedstate.synthetic.__main__ -> pedstate.data.sources",
+    # the viewer reads predict's CSV track ids with evaluation's track_name: that belongs below view
+    "pedstate.view.__main__ -> pedstate.evaluation.labelled",
+}
 
 
 def module_name(path: Path) -> str:
@@ -67,14 +79,36 @@ def graph() -> dict[str, set[str]]:
     return {m: imports(p, m, set(files)) for m, p in files.items()}
 
 
+def is_main(module: str) -> bool:
+    return module.rsplit(".", 1)[-1] == "__main__"
+
+
 def layer(module: str) -> int:
+    """The index in LAYERS of the module's package (a ``__main__``'s too); a command's: above them all."""
     parts = module.split(".")
     top = parts[1] if len(parts) > 1 else ""
-    if top in COMMANDS or parts[-1] == "__main__":
+    if top in COMMANDS or top == "__main__":
         return len(LAYERS)
     if top not in LAYERS:
         raise AssertionError(f"{module}: pedstate.{top} is in no layer of LAYERS (tests/unit/test_layers.py)")
     return LAYERS.index(top)
+
+
+def runs_up(module: str, target: str) -> bool:
+    """Whether ``module`` importing ``target`` goes against the layers: a higher layer, or a ``__main__``
+    (a command is run, never imported). A ``__main__`` may also import the command-line layer."""
+    if target == "pedstate":
+        return False
+    if is_main(target):
+        return True
+    if is_main(module) and target.split(".")[1] == COMMAND_LINE:
+        return False
+    return layer(target) > layer(module)
+
+
+def upward(edges: dict[str, set[str]]) -> set[str]:
+    """The imports that run up, as "module -> target"."""
+    return {f"{m} -> {t}" for m, targets in edges.items() for t in targets if runs_up(m, t)}
 
 
 def cycle(edges: dict[str, set[str]]) -> list[str] | None:
@@ -100,9 +134,8 @@ def cycle(edges: dict[str, set[str]]) -> list[str] | None:
 
 
 def test_every_import_runs_down_the_layers():
-    upward = [f"{m} -> {t}" for m, targets in graph().items() for t in targets
-              if t != "pedstate" and layer(t) > layer(m)]
-    assert not upward, "imports from a lower layer to a higher one:\n" + "\n".join(sorted(upward))
+    found = upward(graph()) - KNOWN_UPWARD
+    assert not found, "imports from a lower layer to a higher one:\n" + "\n".join(sorted(found))
 
 
 def test_no_modules_import_each_other():
@@ -126,3 +159,20 @@ def test_the_layer_check_sees_an_upward_import(tmp_path):
     found = imports(module, "pedstate.tracks.example", set(graph()))
     assert found == {"pedstate.training.run", "pedstate.tracks.jaad"}
     assert layer("pedstate.training.run") > layer("pedstate.tracks.example")
+
+
+@pytest.mark.parametrize("module,target,up", [
+    ("pedstate.synthetic.__main__", "pedstate.data.sources", True),  # a library command reaching up
+    ("pedstate.view.__main__", "pedstate.training.run", True),
+    ("pedstate.synthetic.__main__", "pedstate.synthetic.dataset", False),  # its own package
+    ("pedstate.synthetic.__main__", "pedstate.synthetic", False),
+    ("pedstate.synthetic.__main__", "pedstate.tracks.jaad", False),  # a layer below
+    ("pedstate.synthetic.__main__", "pedstate.cli", False),  # the wrapper every command shares
+    ("pedstate.bench.__main__", "pedstate.training.run", False),  # a command package's
+    ("pedstate.train", "pedstate.reporting.report", False),  # a command
+    ("pedstate.synthetic.dataset", "pedstate.synthetic.__main__", True),  # a command is not imported
+    ("pedstate.train", "pedstate.view.__main__", True),
+    ("pedstate.tracks.jaad", "pedstate.cli", True),  # the command-line layer is for commands only
+])
+def test_where_a_main_module_stands(module, target, up):
+    assert runs_up(module, target) is up
