@@ -29,6 +29,8 @@ from pathlib import Path
 
 import numpy as np
 
+from pedstate.atomic import publish_dir, replacing
+
 log = logging.getLogger(__name__)
 
 
@@ -52,11 +54,7 @@ def content_key(description: dict, length: int = 16) -> str:
 def publish(tmp: Path, entry: Path, check: str) -> None:
     """Move a finished temporary directory into place as ``entry``; where another process (a DDP
     rank) got there first, theirs is kept (``check``: a file that every whole entry holds)."""
-    try:
-        os.replace(tmp, entry)
-    except OSError:
-        if not (entry / check).is_file():
-            raise
+    publish_dir(tmp, entry, lambda d: (d / check).is_file())
 
 
 class ArrayCache:
@@ -85,10 +83,7 @@ class ArrayCache:
             return None
 
     def save(self, key: str, arrays: dict[str, np.ndarray]) -> None:
-        self.dir.mkdir(parents=True, exist_ok=True)
-        tmp = self.dir / f".{key}.{os.getpid()}.tmp"
-        with open(tmp, "wb") as f:
-            np.savez(f, __key__=np.array(key), **arrays)
-            f.flush()
-            os.fsync(f.fileno())
-        os.replace(tmp, self.path(key))
+        with replacing(self.path(key), key="cache", fsync=True,
+                       fix="free space on its disk, or use another cache: PEDSTATE_CACHE=<dir>") as (tmp,):
+            with open(tmp, "wb") as f:  # a file object: np.savez would append .npz to a name
+                np.savez(f, __key__=np.array(key), **arrays)

@@ -32,10 +32,12 @@ from pathlib import Path
 import platformdirs
 
 from pedstate.errors import InputError
+from pedstate.rundir import CONFIG, METRICS
 
 PACKAGE = Path(__file__).resolve().parent
 PRETRAINED = PACKAGE / "pretrained"
-PRETRAINED_FILES = ("model.onnx", "model.json", "model.npz", "model.ckpt", "config.yaml", "metrics.json")
+# the export, the weights, and the training run's config and metrics under a run directory's names
+PRETRAINED_FILES = ("model.onnx", "model.json", "model.npz", "model.ckpt", CONFIG, METRICS)
 
 
 def _packaged_or_checkout(name: str) -> Path:

@@ -26,6 +26,7 @@ Example:
 from __future__ import annotations
 
 import json
+import shutil
 from dataclasses import dataclass
 from pathlib import Path
 
@@ -41,14 +42,15 @@ PREDICTIONS = "predictions.csv"
 PLOTS = "plots"
 
 
-def write_json(path: Path, data, key: str = "output") -> None:
-    """``data`` as indented JSON at ``path``, whole or not at all."""
-    write_text(path, json.dumps(data, indent=2), key)
+def write_json(path: Path, data, key: str = "output", fix: str | None = None) -> None:
+    """``data`` as indented JSON at ``path``, whole or not at all (``key``, ``fix``: for the
+    error where it cannot be written, as ``replacing`` takes them)."""
+    write_text(path, json.dumps(data, indent=2), key, fix)
 
 
-def write_text(path: Path, text: str, key: str = "output") -> None:
+def write_text(path: Path, text: str, key: str = "output", fix: str | None = None) -> None:
     """``text`` at ``path``, whole or not at all."""
-    with replacing(Path(path), key=key) as (tmp,):
+    with replacing(Path(path), key=key, fix=fix) as (tmp,):
         tmp.write_text(text)
 
 
@@ -116,10 +118,19 @@ class RunDir:
         write_json(self.metrics, metrics, "metrics")
 
     def write_status(self, status: dict) -> None:
-        write_json(self.status, status, "status")
+        write_json(self.status, status, "status", "free space on the run directory's disk")
 
     def read_metrics(self) -> dict | None:
         return read_json(self.metrics)
 
     def read_status(self) -> dict | None:
         return read_json(self.status)
+
+    def set_checkpoints_aside(self) -> Path | None:
+        """Move ``checkpoints/`` to ``checkpoints.diverged/`` (a diverged run's): none is left where
+        predict, export, evaluate or resume would be given one. Its new path; None without any."""
+        if not self.checkpoints.is_dir():
+            return None
+        shutil.rmtree(self.diverged_checkpoints, ignore_errors=True)
+        self.checkpoints.rename(self.diverged_checkpoints)
+        return self.diverged_checkpoints

@@ -3,18 +3,17 @@ with its temperature fitted, and metrics.json with the calibration error before 
 
 from __future__ import annotations
 
-import json
 import logging
 from pathlib import Path
 
 from omegaconf import DictConfig, OmegaConf
 
-from pedstate.atomic import replacing
 from pedstate.errors import InputError
 from pedstate.evaluation.calibrate import calibrate_checkpoint, describe, drifted
 from pedstate.evaluation.run import data_config, load_subsets
 from pedstate.model.checkpoint import load_checkpoint
 from pedstate.run_config import trusted_run_config
+from pedstate.rundir import RunDir
 from pedstate.sequences import TrackFeatures
 
 log = logging.getLogger(__name__)
@@ -23,7 +22,7 @@ log = logging.getLogger(__name__)
 def checkpoint_data(cfg: DictConfig) -> DictConfig:
     """``data=`` as given; else the data of the config.yaml beside the checkpoint (the shipped
     model's layout), else of its training run's (``<run>/checkpoints/x.ckpt`` -> ``<run>/config.yaml``)."""
-    beside = Path(cfg.ckpt_path).resolve().parent / "config.yaml"
+    beside = RunDir(Path(cfg.ckpt_path).resolve().parent).config
     if cfg.get("data") is None and beside.is_file():
         saved = trusted_run_config(beside, fix="pass data=... on the command line instead of the checkpoint's own",
                                    here={"paths.cache_dir": cfg.paths.cache_dir})
@@ -53,15 +52,14 @@ def calibrate_from_config(cfg: DictConfig) -> float:
     except ValueError as err:  # one class only, or no labelled frame
         raise InputError(cfg.ckpt_path, "subset", f"{cfg.subset}: {err}", "pass a subset with walking and standing "
                          "frames (subset=val) or other data (data=...)") from None
-    out = Path(cfg.paths.output_dir)
+    out = RunDir(cfg.paths.output_dir)
     metrics = {"checkpoint": str(Path(cfg.ckpt_path).resolve()), "output": str(Path(cfg.output).resolve()),
                "data": OmegaConf.to_container(data, resolve=True),
                "fitted_on": cfg.subset + ("+drifted" if cfg.get("drift") else ""),
                **{k: v for k, v in result.items() if k != "checkpoint"}}
-    with replacing(out / "metrics.json") as (tmp,):
-        tmp.write_text(json.dumps(metrics, indent=2))
+    out.write_metrics(metrics)
     log.info("calibration: %s", describe(result, metrics["fitted_on"]))
     log.info("wrote %s; export it again to carry the temperature: python -m pedstate.export ckpt_path=%s "
              "output=<dir>/model.onnx", cfg.output, cfg.output)
-    log.info("metrics: %s", out / "metrics.json")
+    log.info("metrics: %s", out.metrics)
     return result["temperature"]

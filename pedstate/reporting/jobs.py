@@ -9,13 +9,13 @@ planned but never started has no directory (planned jobs are re-derived from
 
 from __future__ import annotations
 
-import json
 from dataclasses import dataclass, field
 from pathlib import Path
 
 from omegaconf import OmegaConf
 
 from pedstate.errors import InputError
+from pedstate.rundir import RunDir
 from pedstate.training.lifecycle import read_status
 
 FINISHED = "completed"
@@ -53,8 +53,7 @@ def _order(name: str):
 
 def read_job(job_dir: Path, split: str = "test") -> Job:
     overrides = [str(o) for o in OmegaConf.load(job_dir / ".hydra" / "overrides.yaml")]
-    metrics_file = job_dir / "metrics.json"
-    metrics = json.loads(metrics_file.read_text()) if metrics_file.is_file() else {}
+    metrics = RunDir(job_dir).read_metrics() or {}
     status = read_status(job_dir) or {}
     state = status.get("status") or (FINISHED if "test" in metrics else "killed or unfinished")
     if state == "running":  # its process lives, or runs on another host, or predates the pid record

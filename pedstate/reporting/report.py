@@ -20,11 +20,12 @@ from omegaconf import OmegaConf
 
 from pedstate.reporting.aggregate import METRICS, TABLE_III, Row, ablation_order, baseline, fmt, group_rows, is_ablation
 from pedstate.reporting.jobs import SCORED, Job, collect
+from pedstate.rundir import PLOTS, RunDir
 
 
 def data_name(sweep_dir: Path, jobs: list[Job]) -> str:
     for job in jobs:
-        cfg = sweep_dir / job.name / "config.yaml"
+        cfg = RunDir(sweep_dir / job.name).config
         if cfg.is_file():
             return str(OmegaConf.select(OmegaConf.load(cfg), "data._target_", default="?")).rsplit(".", 1)[-1]
     return "?"
@@ -98,10 +99,10 @@ def job_figures(sweep_dir: Path, jobs: list[Job]) -> list[str]:
     same figures TensorBoard shows for it under ``tensorboard --logdir <sweep dir>``."""
     rows = []
     for job in jobs:
-        found = [f for f in FIGURES if (sweep_dir / job.name / "plots" / f"{f}.png").is_file()]
+        found = [f for f in FIGURES if (RunDir(sweep_dir / job.name).plots / f"{f}.png").is_file()]
         if found:
             rows.append([job.name, f"`{' '.join(job.overrides)}`",
-                         ", ".join(f"[{f.replace('_', ' ')}]({job.name}/plots/{f}.png)" for f in found)])
+                         ", ".join(f"[{f.replace('_', ' ')}]({job.name}/{PLOTS}/{f}.png)" for f in found)])
     if not rows:
         return []
     return ["", "## Figures per job", "", "Every job in TensorBoard's HPARAMS tab: "

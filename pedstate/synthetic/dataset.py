@@ -26,6 +26,7 @@ from pathlib import Path
 
 import numpy as np
 
+from pedstate.atomic import publish_dir
 from pedstate.synthetic import filmed, scene, writer
 
 log = logging.getLogger(__name__)
@@ -184,26 +185,5 @@ def generate(root: str | Path, *, num_videos: int = NUM_VIDEOS, seed: int = 0, p
     (tmp / "params.json").write_text(json.dumps(p, sort_keys=True, indent=1) + "\n")
     done = {"version": GENERATOR_VERSION, "files": manifest(tmp)}
     (tmp / "DONE").write_text(json.dumps(done) + "\n")  # last file; the rename publishes all
-    return _publish(tmp, final)
-
-
-def _publish(tmp: Path, final: Path) -> Path:
-    """Rename ``tmp`` to ``final``. A copy another process published meanwhile is kept (it may
-    be in use); a damaged one is renamed aside first, so no reader sees it half deleted."""
-    if final.exists():
-        if intact(final):
-            shutil.rmtree(tmp, ignore_errors=True)
-            return final
-        trash = final.with_name(f".trash-{final.name}-{os.getpid()}")
-        try:
-            os.replace(final, trash)
-        except OSError:  # another process moved it first
-            pass
-        shutil.rmtree(trash, ignore_errors=True)
-    try:
-        os.replace(tmp, final)
-    except OSError:  # another process published the same dataset first
-        shutil.rmtree(tmp, ignore_errors=True)
-        if not intact(final):
-            raise
-    return final
+    # a copy another process published meanwhile is kept; a damaged one is renamed aside first
+    return publish_dir(tmp, final, intact)

@@ -3,22 +3,23 @@
 Lightning's own writer copies a finished checkpoint from the system's temporary directory onto
 its final name, so a full run directory on another disk leaves a cut-off file under that name.
 ``AtomicCheckpointIO`` writes to ``.<name>.<pid>.tmp`` beside the target, flushes it to disk and
-renames it: a checkpoint's final name only ever holds a whole file, and an earlier ``last.ckpt``
-stays as it was when its successor cannot be written. A full disk or a failing one (ENOSPC,
-EDQUOT, EIO) is an ``InputError`` naming the checkpoint, its temporary file removed.
+renames it (``pedstate.atomic.replacing``): a checkpoint's final name only ever holds a whole
+file, and an earlier ``last.ckpt`` stays as it was when its successor cannot be written. A full
+disk or a failing one (ENOSPC, EDQUOT, EIO) is an ``InputError`` naming the checkpoint, its
+temporary file removed.
 """
 
 from __future__ import annotations
 
 import io
-import os
-from pathlib import Path
 from typing import Any
 
 import torch
 from lightning.pytorch.plugins.io import TorchCheckpointIO
 
-from pedstate.atomic import disk_error
+from pedstate.atomic import write_bytes
+
+FULL_DISK_FIX = "free space on its disk, then continue the run: python -m pedstate.train resume=<run dir>"
 
 
 class AtomicCheckpointIO(TorchCheckpointIO):
@@ -29,22 +30,7 @@ class AtomicCheckpointIO(TorchCheckpointIO):
             return super().save_checkpoint(checkpoint, path, storage_options)
         if storage_options is not None:
             raise TypeError(f"{type(self).__name__} takes no storage_options")
-        target = Path(path)
-        tmp = target.with_name(f".{target.name}.{os.getpid()}.tmp")
         buffer = io.BytesIO()
         torch.save(checkpoint, buffer)  # in memory first: torch reports a failed write as no OSError
-        try:
-            target.parent.mkdir(parents=True, exist_ok=True)
-            with open(tmp, "wb") as f:
-                f.write(buffer.getbuffer())
-                f.flush()
-                os.fsync(f.fileno())
-            os.replace(tmp, target)
-        except OSError as err:
-            failure = disk_error(err, target, "checkpoint", "free space on its disk, then continue the run: "
-                                 "python -m pedstate.train resume=<run dir>")
-            if failure is None:
-                raise
-            raise failure from None
-        finally:
-            tmp.unlink(missing_ok=True)
+        # other errors than the disk's are Lightning's to report, as with its own writer
+        write_bytes(path, buffer.getbuffer(), "checkpoint", fix=FULL_DISK_FIX, fsync=True, only_disk=True)

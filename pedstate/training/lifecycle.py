@@ -12,7 +12,6 @@ joblib, submitit) run the sweep's other jobs before reporting the failure.
 from __future__ import annotations
 
 import functools
-import json
 import logging
 import math
 import os
@@ -22,10 +21,11 @@ import traceback
 from pathlib import Path
 
 from pedstate.atomic import disk_error
-from pedstate.errors import DiskError, DivergedError, InputError
+from pedstate.errors import DivergedError, InputError
+from pedstate.rundir import STATUS, RunDir
 
 log = logging.getLogger(__name__)
-STATUS_FILE = "status.json"
+STATUS_FILE = STATUS
 
 
 # A mean cross-entropy above this (nats per frame: P(true class) < e^-1000 on average) is
@@ -34,14 +34,8 @@ DIVERGED_LOSS = 1e3
 
 
 def write_status(out: Path, **fields) -> None:
-    out.mkdir(parents=True, exist_ok=True)
-    tmp = out / f".{STATUS_FILE}.tmp"
-    try:
-        tmp.write_text(json.dumps({**fields, "time": time.strftime("%Y-%m-%dT%H:%M:%S")}, indent=2))
-        tmp.replace(out / STATUS_FILE)  # atomic: a reader never sees half a file
-    except OSError as err:
-        tmp.unlink(missing_ok=True)  # a full disk leaves no half-written status beside the last whole one
-        raise disk_error(err, out / STATUS_FILE, "status", "free space on the run directory's disk") or err
+    """The run's status with the time it was written, whole: a full disk leaves the last whole one."""
+    RunDir(out).write_status({**fields, "time": time.strftime("%Y-%m-%dT%H:%M:%S")})
 
 
 def process_start(pid: int) -> str | None:
@@ -81,10 +75,9 @@ def running_fields() -> dict:
 def read_status(out: Path) -> dict | None:
     """The run's status; "running" becomes "died" (with the reason under "error") when the
     process that wrote it is gone from this host."""
-    path = out / STATUS_FILE
-    if not path.is_file():
+    status = RunDir(out).read_status()
+    if status is None:
         return None
-    status = json.loads(path.read_text())
     pid, host = status.get("pid"), status.get("host")
     if (status.get("status") == "running" and isinstance(pid, int) and host == socket.gethostname()
             and not process_alive(pid, status.get("pid_start"))):
@@ -96,12 +89,13 @@ def read_status(out: Path) -> dict | None:
 
 def check_finite(out: Path) -> None:
     """Raise DivergedError if the run's metrics.json holds a non-finite or absurd validation loss."""
-    path = out / "metrics.json"
-    if not path.is_file():
+    run = RunDir(out)
+    metrics = run.read_metrics()
+    if metrics is None:
         return
-    loss = json.loads(path.read_text()).get("val", {}).get("loss")
+    loss = metrics.get("val", {}).get("loss")
     if loss is not None and not (math.isfinite(loss) and loss < DIVERGED_LOSS):
-        raise DivergedError(f"training diverged: val/loss is {loss} (see {path}); "
+        raise DivergedError(f"training diverged: val/loss is {loss} (see {run.metrics}); "
                             "lower optimizer.lr or check the features for outliers")
 
 
@@ -131,7 +125,7 @@ def check_not_running(out: Path) -> None:
     """Refuse a directory whose run still trains on this host; say so when its last run died."""
     previous = read_status(out) or {}
     if previous.get("status") == "running" and previous.get("host") == socket.gethostname():
-        raise InputError(out / STATUS_FILE, "status", f"process {previous['pid']} is still training in this run "
+        raise InputError(RunDir(out).status, "status", f"process {previous['pid']} is still training in this run "
                          "directory", f"wait for it to end, or stop it (kill {previous['pid']}) and resume then")
     if previous.get("status") == "died":
         log.warning("%s: %s", out, previous["error"])
@@ -157,8 +151,8 @@ def recorded(task):
             try:
                 write_status(out, status="failed", error=describe(disk or err),
                              traceback=traceback.format_exc(limit=8), seconds=round(time.time() - started, 2))
-            except (OSError, DiskError) as status_err:  # the disk is full: the error still reaches the user
-                log.warning("%s could not be written: %s", out / STATUS_FILE, status_err)
+            except (OSError, InputError) as status_err:  # DiskError among them  # the disk is full: the error still reaches the user
+                log.warning("%s could not be written: %s", RunDir(out).status, status_err)
             if disk is not None:
                 raise disk from None
             raise

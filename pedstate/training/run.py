@@ -2,10 +2,8 @@
 
 from __future__ import annotations
 
-import json
 import logging
 import math
-import shutil
 import time
 import warnings
 from dataclasses import asdict
@@ -16,7 +14,6 @@ import torch
 from hydra.utils import instantiate
 from omegaconf import DictConfig, OmegaConf
 
-from pedstate.atomic import replacing
 from pedstate.data import PoseDataModule
 from pedstate.data.sources import check_poses_for
 from pedstate.errors import DivergedError, InputError
@@ -27,6 +24,7 @@ from pedstate.evaluation.protocol import score_features
 from pedstate.metrics.frame_metrics import defined
 from pedstate.model.checkpoint import load_checkpoint
 from pedstate.run_config import trusted_run_config
+from pedstate.rundir import RunDir
 from pedstate.training.checkpoint_io import AtomicCheckpointIO
 from pedstate.training.lifecycle import DIVERGED_LOSS, recorded
 from pedstate.training.module import MotionStateModule
@@ -80,21 +78,10 @@ def check_max_epochs(value, init_weights: bool = False) -> None:
                          "e.g. trainer.max_epochs=60 (0 only with init_weights=: a run that tests those weights)")
 
 
-def quarantine(out: Path) -> Path | None:
-    """Move a diverged run's checkpoints to ``checkpoints.diverged/``: none is left at the path
-    that predict, export, evaluate or resume would be given."""
-    ckpts, moved = out / "checkpoints", out / "checkpoints.diverged"
-    if not ckpts.is_dir():
-        return None
-    shutil.rmtree(moved, ignore_errors=True)
-    ckpts.rename(moved)
-    return moved
-
-
 def resumed(cfg: DictConfig, overrides: list[str]) -> DictConfig:
     """The stopped run's own config, with the command line's plain key=value overrides on top."""
     run = Path(cfg.resume)
-    saved, last = run / "config.yaml", run / "checkpoints" / "last.ckpt"
+    saved, last = RunDir(run).config, RunDir(run).last_checkpoint
     if not saved.is_file():
         raise InputError(run, "resume", "no config.yaml here: not a pedstate run directory",
                          "pass resume=outputs/train/runs/<run>")
@@ -144,10 +131,11 @@ def train(cfg: DictConfig, overrides: list[str] = ()) -> float | None:
         cfg = resumed(cfg, list(overrides))
         log.info("resuming %s from %s", cfg.resume, cfg.ckpt_path)
     out = Path(cfg.paths.output_dir)
+    run = RunDir(out)
     check_max_epochs(cfg.trainer.get("max_epochs"), init_weights=bool(cfg.get("init_weights")))
     L.seed_everything(cfg.seed, workers=True)
     if not cfg.get("resume"):
-        (out / "config.yaml").write_text(OmegaConf.to_yaml(cfg, resolve=True))
+        run.write_config(OmegaConf.to_yaml(cfg, resolve=True))
     dm, module = build(cfg)
     if cfg.get("init_weights"):
         if cfg.ckpt_path:
@@ -170,7 +158,7 @@ def train(cfg: DictConfig, overrides: list[str] = ()) -> float | None:
     trainer.fit(module, datamodule=dm, ckpt_path=cfg.ckpt_path, weights_only=True)
     loss = trainer.callback_metrics.get("val/loss")
     if loss is not None and not (math.isfinite(float(loss)) and float(loss) < DIVERGED_LOSS):
-        moved = quarantine(out) if trainer.is_global_zero else None
+        moved = run.set_checkpoints_aside() if trainer.is_global_zero else None
         raise DivergedError(f"training diverged: val/loss is {float(loss)}; its checkpoints were moved to {moved} "
                             "so that none is used by mistake; lower optimizer.lr or check the features for outliers")
 
@@ -184,7 +172,7 @@ def train(cfg: DictConfig, overrides: list[str] = ()) -> float | None:
     if cfg.get("calibrate", True) and best:
         if trainer.is_global_zero:  # into the best checkpoint, before it is tested and exported
             metrics["calibration"] = calibrate(best, dm, test=cfg.test)
-            last = out / "checkpoints" / "last.ckpt"  # exported too: its own weights, its own fit
+            last = run.last_checkpoint  # exported too: its own weights, its own fit
             if metrics["calibration"] and last.is_file() and last.resolve() != Path(best).resolve():
                 last_fit = calibrate(last, dm, test=False)
                 metrics["calibration"]["last_checkpoint_temperature"] = last_fit.get("temperature")
@@ -200,10 +188,10 @@ def train(cfg: DictConfig, overrides: list[str] = ()) -> float | None:
             # its frame metrics are "test" and "majority_baseline" above (the same whole tracks)
             metrics["evaluation"] = {k: v for k, v in evaluation.items() if k not in ("metrics", "majority_baseline")}
     if trainer.is_global_zero:
-        write_json(out / "metrics.json", metrics)
+        run.write_metrics(metrics)
         summary = run_summary(metrics, time.time() - started, cfg.objective)
         end_session(loggers, metrics, trainer.global_step, summary)
-        log.info("metrics: %s", out / "metrics.json")
+        log.info("metrics: %s", run.metrics)
         log.info("TensorBoard: tensorboard --logdir %s", out)
         for line in summary.splitlines():
             log.info("summary: %s", line)
@@ -262,8 +250,3 @@ def checkpoint_epoch(path: str) -> int | None:
         return None
     return int(torch.load(path, map_location="cpu", weights_only=True)["epoch"])
 
-
-def write_json(path: Path, data: dict) -> None:
-    """Written whole or not at all: a reader never finds half a metrics.json."""
-    with replacing(path) as (tmp,):
-        tmp.write_text(json.dumps(data, indent=2))

@@ -22,6 +22,7 @@ from pathlib import Path
 from omegaconf import OmegaConf
 
 from pedstate.locations import PRETRAINED_FILES
+from pedstate.rundir import RunDir, write_json, write_text
 
 # The default run, with the scale group (approach and retreat show where the legs move mostly in
 # depth: better on real people than the paper's four alone in 5 of 6 runs, within 0.01 on the
@@ -45,7 +46,7 @@ def train_runs(tmp: Path, overrides: list[str], seeds: tuple[int, ...]) -> list[
 def check_one_recipe(runs: list[Path]) -> None:
     """Runs to merge must differ only by seed (and where they were written)."""
     # each run's own directory named alike, so that the paths under it compare equal
-    configs = [OmegaConf.to_container(OmegaConf.create((r / "config.yaml").read_text().replace(str(r), "<run>")))
+    configs = [OmegaConf.to_container(OmegaConf.create(RunDir(r).config.read_text().replace(str(r), "<run>")))
                for r in runs]
     first = {k: v for k, v in configs[0].items() if k not in PER_RUN}
     for run, cfg in zip(runs[1:], configs[1:]):
@@ -75,27 +76,28 @@ def build(output: Path, overrides: list[str], seeds: tuple[int, ...] = SEEDS, ru
         check_one_recipe(runs)
         members = [best_checkpoint(run) for run in runs]
         records = [member_record(run, best) for run, best in zip(runs, members)]
-        new = tmp / "model"
-        new.mkdir()
+        # the shipped model's files beside each other, named as a run directory's
+        new = RunDir(tmp / "model")
+        new.path.mkdir()
+        first = RunDir(runs[0])
         # laid out as a run (checkpoints/ beside config.yaml): calibrate and evaluate then use the runs' data
-        ens = tmp / "ensemble"
-        (ens / "checkpoints").mkdir(parents=True)
-        ckpt = ens / "checkpoints" / "model.ckpt"
+        ens = RunDir(tmp / "ensemble")
+        ckpt = ens.checkpoints / "model.ckpt"
         merge_checkpoints(members, ckpt, labels=[f"seed {r['seed']}, {r['checkpoint']}" for r in records])
-        (ens / "config.yaml").write_text((runs[0] / "config.yaml").read_text())
+        ens.write_config(first.config.read_text())
         # fitted on the validation tracks and their drifted copies: P(walking) for cameras and bodies not trained on
         run_module("pedstate.calibrate", f"ckpt_path={ckpt}", f"output={ckpt}", "drift=true",
                    f"hydra.run.dir={tmp / 'calibrate'}")
         run_module("pedstate.evaluate", f"ckpt_path={ckpt}", "plots=false", f"hydra.run.dir={tmp / 'evaluate'}")
-        os.replace(ckpt, new / "model.ckpt")
+        os.replace(ckpt, new.path / "model.ckpt")
         # the first run's record, its temporary directory named as such rather than by a path that is gone
-        (new / "config.yaml").write_text((runs[0] / "config.yaml").read_text().replace(str(runs[0]), "<run>"))
-        export(new / "model.ckpt", new / "model.onnx")
-        meta = json.loads((new / "model.json").read_text())
+        new.write_config(first.config.read_text().replace(str(runs[0]), "<run>"))
+        export(new.path / "model.ckpt", new.path / "model.onnx")
+        meta = json.loads((new.path / "model.json").read_text())
         meta["checkpoint"] = "model.ckpt"  # not the temporary path it was exported from
-        (new / "model.json").write_text(json.dumps(meta, indent=2))
-        tested = json.loads((tmp / "evaluate" / "metrics.json").read_text())
-        calibration = json.loads((tmp / "calibrate" / "metrics.json").read_text())
+        write_json(new.path / "model.json", meta, "model.json")
+        tested = RunDir(tmp / "evaluate").read_metrics()
+        calibration = RunDir(tmp / "calibrate").read_metrics()
         metrics = {"test": tested["metrics"], "majority_baseline": tested["majority_baseline"],
                    "calibration": {k: v for k, v in calibration.items() if k not in ("checkpoint", "output", "data")},
                    "evaluation": {k: v for k, v in tested.items()
@@ -104,15 +106,15 @@ def build(output: Path, overrides: list[str], seeds: tuple[int, ...] = SEEDS, ru
                    "trained_by": " ".join(["python -m pedstate.pretrained", *(
                        [f"--run {r}" for r in runs] if runs_given else [f"--seeds {','.join(map(str, seeds))}"]),
                        *overrides])}
-        (new / "metrics.json").write_text(json.dumps(metrics, indent=2).replace(str(tmp), "<build>"))
+        write_text(new.metrics, json.dumps(metrics, indent=2).replace(str(tmp), "<build>"), "metrics")
         output.mkdir(exist_ok=True)
         for name in PRETRAINED_FILES:  # all six written: only now replace the old ones, each rename atomic
-            os.replace(new / name, output / name)
+            os.replace(new.path / name, output / name)
     return metrics
 
 
 def best_checkpoint(run: Path) -> Path:
-    best = sorted((run / "checkpoints").glob("best-*.ckpt"))
+    best = RunDir(run).best_checkpoints()
     if not best:
         raise RuntimeError(f"{run}: the training run wrote no best checkpoint")
     return best[-1]
@@ -120,7 +122,9 @@ def best_checkpoint(run: Path) -> Path:
 
 def member_record(run: Path, best: Path) -> dict:
     """What one member's run says of itself: its seed, best checkpoint and epoch, validation and test scores."""
-    m = json.loads((run / "metrics.json").read_text())
-    return {"seed": OmegaConf.load(run / "config.yaml").get("seed"), "checkpoint": best.name,
+    m = RunDir(run).read_metrics()
+    if m is None:
+        raise RuntimeError(f"{run}: the training run wrote no metrics.json (it did not finish)")
+    return {"seed": OmegaConf.load(RunDir(run).config).get("seed"), "checkpoint": best.name,
             "best_epoch": m.get("best_epoch"), "best_val": m.get("best_val"),
             "test": {k: m.get("test", {}).get(k) for k in ("balanced_accuracy", "macro_f1", "loss")}}
