@@ -25,7 +25,7 @@ from pedstate.errors import DivergedError, InputError
 from pedstate.rundir import STATUS, RunDir
 
 log = logging.getLogger(__name__)
-STATUS_FILE = STATUS
+STATUS_FILE = STATUS  # the name, as pedstate.rundir gives it
 
 
 # A mean cross-entropy above this (nats per frame: P(true class) < e^-1000 on average) is
@@ -151,7 +151,7 @@ def recorded(task):
             try:
                 write_status(out, status="failed", error=describe(disk or err),
                              traceback=traceback.format_exc(limit=8), seconds=round(time.time() - started, 2))
-            except (OSError, InputError) as status_err:  # DiskError among them  # the disk is full: the error still reaches the user
+            except (OSError, InputError) as status_err:  # a full disk (DiskError): the error still reaches the user
                 log.warning("%s could not be written: %s", RunDir(out).status, status_err)
             if disk is not None:
                 raise disk from None

@@ -76,10 +76,10 @@ def build(output: Path, overrides: list[str], seeds: tuple[int, ...] = SEEDS, ru
         check_one_recipe(runs)
         members = [best_checkpoint(run) for run in runs]
         records = [member_record(run, best) for run, best in zip(runs, members)]
-        # the shipped model's files beside each other, named as a run directory's
+        first = RunDir(runs[0])
+        # the shipped model's files beside each other, config.yaml and metrics.json named as a run's
         new = RunDir(tmp / "model")
         new.path.mkdir()
-        first = RunDir(runs[0])
         # laid out as a run (checkpoints/ beside config.yaml): calibrate and evaluate then use the runs' data
         ens = RunDir(tmp / "ensemble")
         ckpt = ens.checkpoints / "model.ckpt"
