@@ -8,9 +8,14 @@ frame takes the plain threshold midway between the two. Causal: frame t depends 
 
 from __future__ import annotations
 
+from collections.abc import Mapping
 from dataclasses import dataclass
 
 import numpy as np
+
+from pedstate.errors import InputError
+
+EXAMPLE = "e.g. threshold=0.5 or hysteresis={enter:0.8,leave:0.2}"
 
 
 @dataclass(frozen=True)
@@ -57,3 +62,34 @@ class Hysteresis:
         decided[0] = int(p[0] >= self.start) if decided[0] < 0 else decided[0]
         last = np.maximum.accumulate(np.where(decided >= 0, np.arange(len(p)), 0))
         return decided[last] == 1
+
+
+def state_rule(threshold, hysteresis=None) -> Hysteresis:
+    """The states a config asks for, checked: the ``hysteresis`` band ({enter, leave}) where one is
+    given, else the plain ``threshold`` (a band of width 0). The one place a config's state rule
+    is built (predict's state column, evaluate's scored band); a bad value is an InputError
+    naming its key.
+
+    >>> state_rule(0.5), state_rule(0.5, {"enter": 0.8, "leave": 0.2}).leave
+    (Hysteresis(enter=0.5, leave=0.5), 0.2)
+    """
+    key, values = ("hysteresis", hysteresis) if hysteresis else ("threshold", {"enter": threshold, "leave": threshold})
+    numbers = all(type(v) in (int, float) for v in values.values()) if isinstance(values, Mapping) else False
+    if not (isinstance(values, Mapping) and set(values) == {"enter", "leave"} and numbers):  # no strings, no booleans
+        given = values if key == "hysteresis" else threshold
+        raise InputError("config", key, f"must be a number in [0, 1] ({{enter: ..., leave: ...}} for hysteresis), "
+                         f"got {given!r}", EXAMPLE)
+    try:
+        return Hysteresis(**dict(values))
+    except (TypeError, ValueError) as err:
+        raise InputError("config", key, str(err), EXAMPLE) from None
+
+
+def scored_band(threshold, hysteresis=None) -> Hysteresis | None:
+    """The band evaluate scores beside the plain threshold: ``state_rule``'s where a band is
+    given, None without one.
+
+    >>> scored_band(0.5) is None, scored_band(0.5, {"enter": 0.7, "leave": 0.3}).enter
+    (True, 0.7)
+    """
+    return state_rule(threshold, hysteresis) if hysteresis else None

@@ -31,6 +31,7 @@ from omegaconf import DictConfig, OmegaConf
 
 from pedstate.errors import InputError
 from pedstate.prediction.parts import PartStore
+from pedstate.prediction.settings import PredictSettings
 from pedstate.prediction.stream import HEADER, estimator, predict_clip, prepare, throughput
 
 log = logging.getLogger(__name__)
@@ -64,12 +65,14 @@ _local = threading.local()
 
 
 def worker_estimator(settings: dict):
-    """The estimator for ``settings``, built once per worker thread (it keeps per-track state)."""
+    """(``PredictSettings``, the estimator) for ``settings``, built once per worker thread (the
+    estimator keeps per-track state)."""
     cache = _local.__dict__.setdefault("estimators", {})
     key = repr(sorted(settings.items()))
     if key not in cache:
         cache.clear()  # one model at a time
-        cache[key] = estimator(OmegaConf.create(settings))
+        checked = PredictSettings.of(OmegaConf.create(settings))
+        cache[key] = checked, estimator(checked)
     return cache[key]
 
 
@@ -93,12 +96,14 @@ def run_clip(settings: dict, clip: str, fmt: str, path: str) -> ClipResult:
     unpickle on the client), with the traceback for the log."""
     cpu = time.thread_time()
     try:
-        rows, account = predict_clip(worker_estimator(settings), clip, fmt, Path(path), OmegaConf.create(settings))
+        checked, est = worker_estimator(settings)
+        prediction = predict_clip(est, clip, fmt, Path(path), checked)
+        rows = prediction.rows()
     except Exception as err:  # noqa: BLE001 (any failure is reported against its clip)
         return ClipResult(error=f"{type(err).__name__}: {err}", trace=traceback.format_exc())
     buf = io.StringIO(newline="")
     csv.writer(buf).writerows(rows)
-    return ClipResult(buf.getvalue(), len(rows), account, cpu_s=time.thread_time() - cpu)
+    return ClipResult(buf.getvalue(), len(rows), prediction.account(), cpu_s=time.thread_time() - cpu)
 
 
 def check_engine(engine, keys) -> None:

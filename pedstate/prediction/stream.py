@@ -17,6 +17,8 @@ import logging
 import os
 import time
 from collections import defaultdict
+from collections.abc import Iterable, Iterator
+from dataclasses import dataclass
 from pathlib import Path
 
 import numpy as np
@@ -24,6 +26,7 @@ from omegaconf import DictConfig
 
 from pedstate.atomic import replacing
 from pedstate.errors import InputError
+from pedstate.prediction.settings import PredictSettings
 
 log = logging.getLogger(__name__)
 HEADER = ["clip", "track", "frame", "p_walking", "state"]
@@ -62,11 +65,11 @@ def clip_tracks(detections, clip: str, linking, path: Path | str = "", skips: di
     ``linking.max_gap``, ``linking.min_similarity`` and ``linking.min_length`` (a config)."""
     from pedstate.tracks.linking import link_detections
 
-    if not detections or any(d.track_id is None for d in detections):
-        tracks = link_detections(detections, linking.min_similarity, linking.max_gap, video=clip,
-                                 min_length=linking.min_length)
-        return tracks, "linked by box and keypoint assignment"
-    return tracks_by_id(detections, clip, path, skips), "input track ids"
+    if detections and all(d.track_id is not None for d in detections):
+        return tracks_by_id(detections, clip, path, skips), "input track ids"
+    tracks = link_detections(detections, linking.min_similarity, linking.max_gap, video=clip,
+                             min_length=linking.min_length)
+    return tracks, "linked by box and keypoint assignment"
 
 
 def tracks_by_id(detections, clip: str, path: Path | str = "", skips: dict | None = None) -> list:
@@ -110,23 +113,92 @@ def stream_clip(estimator, tracks) -> tuple[list[np.ndarray], list[np.ndarray]]:
     return np.split(p, ends), np.split(walking, ends)
 
 
+@dataclass
+class ClipPrediction:
+    """One clip predicted: its non-empty tracks, and per track p_walking and the state (walking,
+    bool) of every frame; how the tracks were found and the entries skipped (None when strict)."""
+
+    clip: str
+    fmt: str
+    path: Path
+    tracks: list
+    p_walking: list[np.ndarray]
+    walking: list[np.ndarray]
+    how: str
+    skips: dict | None
+
+    def rows(self) -> list[list]:
+        """The output rows (HEADER's columns, ``p_walking`` with 6 decimals)."""
+        return [[self.clip, t.track_id, int(fr), f"{q:.6f}", "walking" if w else "standing"]
+                for t, p, walking in zip(self.tracks, self.p_walking, self.walking)
+                for fr, q, w in zip(t.frames, p, walking)]
+
+    def account(self) -> str:
+        """The log's account of the clip: tracks, how they were found, frames, skipped entries."""
+        frames = sum(len(t) for t in self.tracks)
+        skipped = f"; skipped {self.skips}" if self.skips else ""
+        return f"{len(self.tracks)} tracks ({self.how}), {frames} frames{skipped}"
+
+
+def read_clip(clip: str, fmt: str, path: Path, settings, edit=None) -> tuple[list, str, dict | None]:
+    """One clip's non-empty tracks as predict reads them, how they were found, and the entries
+    skipped (``settings.strict`` false; None when strict). ``edit(clip, detections)``, where given,
+    changes the reader's detections before they become tracks (the robustness report's perturbations)."""
+    from pedstate.tracks.formats import READERS
+
+    skips = None if settings.strict else {}
+    detections = READERS[fmt](path, skips)
+    if edit is not None:
+        detections = edit(clip, detections)
+    tracks, how = clip_tracks(detections, clip, settings, path, skips)
+    return [t for t in tracks if len(t)], how, skips
+
+
+def predict_clip(est, clip: str, fmt: str, path: Path, settings, edit=None) -> ClipPrediction:
+    """One clip read (``read_clip``) and streamed through the estimator ``est``."""
+    tracks, how, skips = read_clip(clip, fmt, path, settings, edit)
+    probs, walking_states = stream_clip(est, tracks) if tracks else ([], [])
+    if probs and not all(np.isfinite(p).all() for p in probs):
+        raise InputError(settings.ckpt_path, "model output", f"non-finite p_walking on clip {clip} ({path})",
+                         "the model is broken: use a checkpoint of a healthy run, or re-export it")
+    return ClipPrediction(clip, fmt, Path(path), tracks, probs, walking_states, how, skips)
+
+
+def predict_clips(clips, settings: PredictSettings, edit=None, est=None, level: int = logging.INFO,
+                  note: str = "") -> Iterator[ClipPrediction]:
+    """Every clip of ``clips`` ((name, format, path) as ``find_clips`` gives them) predicted in
+    this process, clip after clip, by one estimator (``est``, else ``estimator(settings)``), with a
+    log line for each (at ``level``, ``note`` at its end); ``edit`` as ``read_clip`` takes it."""
+    est = est or estimator(settings)
+    for k, (clip, fmt, path) in enumerate(clips, 1):
+        prediction = predict_clip(est, clip, fmt, path, settings, edit)
+        log.log(level, "[%d/%d] %s (%s): %s%s", k, len(clips), clip, fmt, prediction.account(), note)
+        yield prediction
+
+
+def write_predictions(out: Path, predictions: Iterable[ClipPrediction], key: str = "output") -> int:
+    """predict's CSV of ``predictions`` at ``out`` (HEADER, then each clip's rows); returns the rows.
+    Rows go to a temporary file renamed onto ``out`` only when every clip is done: an error leaves
+    an existing file as it was, never a partial or emptied one."""
+    n_rows = 0
+    with replacing(out, key=key) as (tmp,), open(tmp, "w", newline="") as f:
+        writer = csv.writer(f)
+        writer.writerow(HEADER)
+        for prediction in predictions:
+            rows = prediction.rows()
+            writer.writerows(rows)
+            n_rows += len(rows)
+    return n_rows
+
+
 def predict_files(cfg: DictConfig) -> int:
     """Write ``cfg.output`` (HEADER's columns) for every clip under ``cfg.input``, in this
     process, clip after clip; returns the rows written. (``engine=dask`` spreads the clips over
     Dask workers instead: ``pedstate.prediction.corpus``.)"""
-    clips, out, hysteresis = prepare(cfg)
-    est = estimator(cfg, hysteresis)
-    n_rows, started, cpu = 0, time.perf_counter(), time.process_time()
-    # Rows go to a temporary file renamed onto output only when every clip is done: an error
-    # leaves an existing output as it was, never a partial or emptied one.
-    with replacing(out) as (tmp,), open(tmp, "w", newline="") as f:
-        writer = csv.writer(f)
-        writer.writerow(HEADER)
-        for k, (clip, fmt, path) in enumerate(clips, 1):
-            rows, account = predict_clip(est, clip, fmt, path, cfg)
-            writer.writerows(rows)
-            n_rows += len(rows)
-            log.info("[%d/%d] %s (%s): %s", k, len(clips), clip, fmt, account)
+    clips, out, settings = prepare(cfg)
+    est = estimator(settings)
+    started, cpu = time.perf_counter(), time.process_time()
+    n_rows = write_predictions(out, predict_clips(clips, settings, est=est))
     log.info("wrote %d rows to %s", n_rows, out)
     log.info("%s", throughput(len(clips), n_rows, time.perf_counter() - started, "1 process",
                               time.process_time() - cpu))
@@ -135,52 +207,23 @@ def predict_files(cfg: DictConfig) -> int:
 
 def prepare(cfg: DictConfig):
     """The settings checked and the clips found, before any model is loaded: (clips, output path,
-    state rule). A wrong path or setting fails at once, naming it."""
-    from pedstate.tracks.formats import READERS
-    from pedstate.tracks.linking import check_linking
-
-    if cfg.format not in ("auto", *READERS):
-        raise InputError("config", "format", f"unknown pose format {cfg.format!r}", f"choose from {['auto', *READERS]}")
-    hysteresis = states(cfg)
-    check_linking(cfg.max_gap, cfg.min_similarity, cfg.min_length)  # also where the input has ids: said at once
-    clips = find_clips(Path(cfg.input), cfg.format)
+    ``PredictSettings``). A wrong path or setting fails at once, naming it."""
+    settings = PredictSettings.of(cfg)
+    clips = find_clips(Path(cfg.input), settings.format)
     out = Path(cfg.output)
     check_output(out, Path(cfg.input), clips)
-    return clips, out, hysteresis
+    return clips, out, settings
 
 
-def read_clip(clip: str, fmt: str, path: Path, cfg) -> tuple[list, str, dict | None]:
-    """One clip's non-empty tracks as predict reads them, how they were found, and the entries
-    skipped (``cfg.strict=false``; None when strict)."""
-    from pedstate.tracks.formats import READERS
-
-    skips = None if cfg.strict else {}
-    tracks, how = clip_tracks(READERS[fmt](path, skips), clip, cfg, path, skips)
-    return [t for t in tracks if len(t)], how, skips
-
-
-def predict_clip(est, clip: str, fmt: str, path: Path, cfg) -> tuple[list[list], str]:
-    """The output rows of one clip (HEADER's columns, ``p_walking`` with 6 decimals) and the
-    log's account of it (tracks, how they were found, frames, skipped entries)."""
-    tracks, how, skips = read_clip(clip, fmt, path, cfg)
-    probs, walking_states = stream_clip(est, tracks) if tracks else ([], [])
-    if probs and not all(np.isfinite(p).all() for p in probs):
-        raise InputError(cfg.ckpt_path, "model output", f"non-finite p_walking on clip {clip} ({path})",
-                         "the model is broken: use a checkpoint of a healthy run, or re-export it")
-    rows = [[clip, t.track_id, int(fr), f"{q:.6f}", "walking" if w else "standing"]
-            for t, p, walking in zip(tracks, probs, walking_states) for fr, q, w in zip(t.frames, p, walking)]
-    account = f"{len(tracks)} tracks ({how}), {len(rows)} frames" + (f"; skipped {skips}" if skips else "")
-    return rows, account
-
-
-def estimator(cfg: DictConfig, hysteresis=None):
-    """predict's estimator: ``cfg.ckpt_path`` (a checkpoint or an export), else the shipped model."""
+def estimator(settings):
+    """predict's estimator (``PredictSettings``; a config is read into them first):
+    ``ckpt_path`` (a checkpoint or an export), else the shipped model."""
     from pedstate.online import OnlineEstimator
 
-    hysteresis = hysteresis or states(cfg)
-    if cfg.ckpt_path:
-        return OnlineEstimator.from_checkpoint(cfg.ckpt_path, cfg.backend, cfg.max_age, cfg.image_width, hysteresis)
-    return OnlineEstimator.from_pretrained(cfg.backend, cfg.max_age, cfg.image_width, hysteresis)
+    s = settings if isinstance(settings, PredictSettings) else PredictSettings.of(settings)
+    if s.ckpt_path:
+        return OnlineEstimator.from_checkpoint(s.ckpt_path, s.backend, s.max_age, s.image_width, s.states)
+    return OnlineEstimator.from_pretrained(s.backend, s.max_age, s.image_width, s.states)
 
 
 ENGINES = ("local", "dask")
@@ -206,23 +249,6 @@ def throughput(clips: int, rows: int, seconds: float, where: str, cpu_s: float |
     load = "; load average %.2f" % os.getloadavg()[0] if hasattr(os, "getloadavg") else ""
     return (f"predicted {clips} clips, {rows} pedestrian-frames in {seconds:.2f} s on {where}: "
             f"{clips / max(seconds, 1e-9):.1f} clips/s, {rows / max(seconds, 1e-9):.0f} pedestrian-frames/s{cpu}{load}")
-
-
-def states(cfg: DictConfig):
-    """The state rule: ``hysteresis`` if given, else the plain threshold (a band of width 0)."""
-    from pedstate.online.hysteresis import Hysteresis
-
-    key, values = ("hysteresis", cfg.hysteresis) if cfg.get("hysteresis") else \
-        ("threshold", {"enter": cfg.threshold, "leave": cfg.threshold})
-    numbers = lambda vs: all(type(v) in (int, float) for v in vs)  # noqa: E731 (no strings, no booleans)
-    if not (isinstance(values, (dict, DictConfig)) and set(values) == {"enter", "leave"} and numbers(values.values())):
-        given = values if key == "hysteresis" else cfg.threshold
-        raise InputError("config", key, f"must be a number in [0, 1] ({{enter: ..., leave: ...}} for hysteresis), "
-                         f"got {given!r}", "e.g. threshold=0.5 or hysteresis={enter:0.8,leave:0.2}")
-    try:
-        return Hysteresis(**dict(values))
-    except (TypeError, ValueError) as err:
-        raise InputError("config", key, str(err), "e.g. threshold=0.5 or hysteresis={enter:0.8,leave:0.2}") from None
 
 
 def check_output(out: Path, input_path: Path, clips) -> None:
