@@ -14,6 +14,7 @@ from pathlib import Path
 import numpy as np
 import torch
 
+from pedstate.evaluation.coverage import LabelledFrames
 from pedstate.evaluation.tensorboard import evaluation_scalars, frame_scalars, log_scalars, summary_writers
 from pedstate.metrics.calibration import expected_calibration_error
 from pedstate.metrics.frame_metrics import RANKING, array_metrics, confusion_matrix, defined, majority_baseline
@@ -37,19 +38,30 @@ def state_metrics(preds: list[TrackPrediction], hysteresis: Hysteresis) -> dict:
 
 
 def evaluate_predictions(preds: list[TrackPrediction], majority_class: int = 1, threshold: float = 0.5,
-                         bins: int = 10, hysteresis: Hysteresis | None = None) -> dict:
+                         bins: int = 10, hysteresis: Hysteresis | None = None,
+                         labelled: LabelledFrames | None = None) -> dict:
     """Every metric of the evaluation protocol, as one JSON-ready dict; with ``hysteresis``, also
-    those of its states (``state_metrics``)."""
+    those of its states (``state_metrics``). With ``labelled`` (every labelled frame of pose files,
+    ``preds`` being their predicted tracks) the frame metrics, majority baseline and confusion
+    matrix count its frames without a prediction too (as wrong), the majority class is the
+    labels', and ``metrics_predicted_frames`` and ``coverage`` say what the predicted ones alone
+    score and how many there are; the rest need a probability, so are of the predicted frames."""
+    labelled_scores = None if labelled is None else labelled.scores(threshold)
     f = scored_frames(preds)
     if len(f["y"]) == 0:
         raise ValueError("no scored frame (label walking/standing) in the evaluated tracks")
+    metrics = array_metrics(f["p"], f["y"], threshold)
+    own = labelled_scores or {
+        "metrics": metrics,
+        "majority_baseline": defined(majority_baseline(torch.from_numpy(f["y"]), majority_class)),
+        "confusion_matrix": {"rows_truth_cols_predicted": ["standing", "walking"],
+                             "counts": confusion_matrix(f["p"], f["y"], threshold)}}
     return {
         "tracks": len(preds),
         "frames": frame_counts(preds, len(f["y"])),
-        "metrics": array_metrics(f["p"], f["y"], threshold),
-        "majority_baseline": defined(majority_baseline(torch.from_numpy(f["y"]), majority_class)),
-        "confusion_matrix": {"rows_truth_cols_predicted": ["standing", "walking"],
-                             "counts": confusion_matrix(f["p"], f["y"], threshold)},
+        "metrics": own["metrics"],
+        "majority_baseline": own["majority_baseline"],
+        "confusion_matrix": own["confusion_matrix"],
         "ece": expected_calibration_error(f["p"], f["y"], bins),
         "transition_latency_frames": transition_latency(preds, threshold),
         "flicker": flicker(preds, threshold),
@@ -57,7 +69,9 @@ def evaluate_predictions(preds: list[TrackPrediction], majority_class: int = 1, 
         "threshold": threshold,
     } | ({} if f["height"] is None else
          {"slices": sliced_metrics(f["p"], f["y"], f["height"], f["occlusion"], threshold)}) \
-      | ({} if hysteresis is None else {"hysteresis": state_metrics(preds, hysteresis)})
+      | ({} if hysteresis is None else {"hysteresis": state_metrics(preds, hysteresis)}) \
+      | ({} if labelled_scores is None else
+         {"metrics_predicted_frames": metrics, "coverage": own["coverage"], "majority_class": own["majority_class"]})
 
 
 def write_plots(preds: list[TrackPrediction], result: dict, plot_dir: Path, writers=(), step: int = 0,

@@ -1,7 +1,8 @@
 """The robustness report's numbers as a table, a progress line and TensorBoard scalars: each
 perturbation's balanced accuracy by group beside the unperturbed one, and the drop (unperturbed
-minus perturbed: positive is worse). The scores themselves come from ``labelled`` (the same
-predict path), the perturbations from ``pedstate.tracks.perturb``.
+minus perturbed: positive is worse). The labelled pose files are predicted again under each
+perturbation through predict's own path (``joined``), the reader's detections changed by
+``pedstate.tracks.perturb``.
 
 Example:
     >>> base = with_drops({"overall": {"balanced_accuracy": 0.9}, "c02_front": {"balanced_accuracy": 0.8}}, None)
@@ -17,8 +18,16 @@ Example:
 
 from __future__ import annotations
 
+import logging
 import math
 
+from pedstate.errors import InputError
+from pedstate.evaluation.coverage import LabelledFrames
+from pedstate.evaluation.groups import group_scores
+from pedstate.evaluation.joined import probabilities
+from pedstate.prediction.stream import predict_clips
+
+log = logging.getLogger(__name__)
 KEPT = ("frames", "balanced_accuracy", "walking_recall", "standing_recall", "auroc")
 
 
@@ -95,4 +104,49 @@ def robustness_scalars(report: dict) -> dict[str, float]:
             for key in ("balanced_accuracy", "drop"):
                 if row.get(key) is not None:
                     out[f"robustness/{name}/{group}/{key}"] = float(row[key])
+    return out
+
+
+def perturbation_names(spec) -> list[str]:
+    """The names ``perturb=`` asks for (None: none); an unknown one is an InputError."""
+    from pedstate.tracks.perturb import names
+
+    try:
+        return names(spec if spec is None or isinstance(spec, str) else list(spec))
+    except ValueError as err:
+        raise InputError("config", "perturb", str(err),
+                         "pass perturb=default, perturb=all or perturb=[name,...]") from None
+
+
+def perturber(change, settings, seed: int = 0, source_fps: float = 30.0):
+    """``predict_clips``' ``edit``: a clip's detections changed by the perturbation ``change``
+    (its draws from ``seed`` and the clip's name), people without track ids grouped as the
+    linker (``settings``' linking) would group them."""
+    from pedstate.tracks.linking import link_members
+    from pedstate.tracks.perturb import Scene, clip_rng, perturb_detections
+
+    scene = Scene(float(settings.image_width), source_fps)
+
+    def edit(clip: str, detections):
+        rng = clip_rng(seed, change.name, clip)
+        return perturb_detections(detections, change, rng, scene,
+                                  lambda d: link_members(d, settings.min_similarity, settings.max_gap))
+    return edit
+
+
+def perturbed_scores(clips, settings, labels: dict, frames: LabelledFrames, pattern, threshold: float,
+                     names: list[str], seed: int = 0, source_fps: float = 30.0) -> dict:
+    """metrics.json's "robustness": the labelled frames scored by group under each perturbation of
+    ``names``, beside the unperturbed ``frames``, with the drop in balanced accuracy."""
+    from pedstate.tracks.perturb import PERTURBATIONS, relabelled
+
+    base = with_drops(group_scores(frames, pattern, threshold), None)
+    out = {"seed": seed, "source_fps": source_fps, "unperturbed": base, "perturbations": {}}
+    for name in names:
+        change = PERTURBATIONS[name]
+        edit = perturber(change, settings, seed, source_fps)
+        p = probabilities(predict_clips(clips, settings, edit, level=logging.DEBUG, note=f"; perturbed: {name}"))
+        scores = group_scores(LabelledFrames.of(relabelled(labels, change, source_fps), p), pattern, threshold)
+        out["perturbations"][name] = with_drops(scores, base)
+        log.info(progress_line(name, out["perturbations"][name]))
     return out

@@ -2,7 +2,6 @@
 
 from __future__ import annotations
 
-import json
 import logging
 from contextlib import contextmanager
 from dataclasses import asdict
@@ -11,14 +10,14 @@ from pathlib import Path
 from hydra.utils import instantiate
 from omegaconf import DictConfig, OmegaConf
 
-from pedstate.atomic import replacing
 from pedstate.data.sources import check_poses_for
 from pedstate.errors import InputError
 from pedstate.evaluation.protocol import evaluate
 from pedstate.model.checkpoint import load_checkpoint
-from pedstate.online.hysteresis import Hysteresis
+from pedstate.online.hysteresis import scored_band
 from pedstate.prediction.batch import predict_tracks
 from pedstate.run_config import trusted_run_config
+from pedstate.rundir import RunDir
 from pedstate.view.worst import evaluation_worst
 
 log = logging.getLogger(__name__)
@@ -28,7 +27,7 @@ def data_config(cfg: DictConfig) -> DictConfig:
     """The configured data, else the data of the checkpoint's own training run."""
     if cfg.get("data") is not None:
         return cfg.data
-    run_config = Path(cfg.ckpt_path).resolve().parent.parent / "config.yaml"
+    run_config = RunDir.of_checkpoint(cfg.ckpt_path).config
     if not run_config.is_file():
         raise InputError(cfg.ckpt_path, "data", f"no data given and no training config at {run_config}",
                          "pass data=default (the embedded data) or data=jaad data.root=/path/to/JAAD")
@@ -55,32 +54,40 @@ def load_subsets(cfg: DictConfig, data: DictConfig, features) -> dict:
 
 
 def evaluate_checkpoint(cfg: DictConfig) -> float:
+    """``python -m pedstate.evaluate``: the checkpoint (``ckpt_path``, else the shipped model's) on
+    labelled pose files (``input=``, ``files``) or on a data source's subset; returns the
+    balanced accuracy."""
     if not cfg.ckpt_path:
         from pedstate.locations import pretrained_checkpoint
 
         cfg.ckpt_path = str(pretrained_checkpoint())
     if cfg.get("input") is not None:  # labelled pose files instead of a data source
-        from pedstate.evaluation.labelled import evaluate_files
+        from pedstate.evaluation.files import evaluate_files
 
         return evaluate_files(cfg)
+    return evaluate_source(cfg)
+
+
+def evaluate_source(cfg: DictConfig) -> float:
+    """The checkpoint on the subset ``cfg.subset`` of the configured data (else its training run's):
+    metrics.json, plots/, worst clips and TensorBoard events in the run directory."""
     if cfg.get("perturb"):
         raise InputError("config", "perturb", "the robustness report re-scores labelled pose files",
                          "pass input=<pose files> labels=<clip,track,frame,action CSV> with perturb=")
-    out = Path(cfg.paths.output_dir)
+    run = RunDir(cfg.paths.output_dir)
     net, features, hp = load_checkpoint(cfg.ckpt_path)
     data = data_config(cfg)
-    subsets = load_subsets(cfg, data, features)
-    tracks = subsets[cfg.subset]
+    tracks = load_subsets(cfg, data, features)[cfg.subset]
     preds = predict_tracks(net, tracks, features, cfg.batch_size)
-    hysteresis = Hysteresis(**cfg.hysteresis) if cfg.get("hysteresis") else None
-    with tensorboard_writer(out, cfg) as writer:  # the training run's test group and figures, for this subset
-        result = evaluate(preds, out, hp.get("majority_class", 1), cfg.threshold, cfg.plots, writers=[writer],
+    hysteresis = scored_band(cfg.threshold, cfg.get("hysteresis"))
+    views = track_views(tracks, preds, cfg.threshold)
+    with tensorboard_writer(run.path, cfg) as writer:  # the training run's test group and figures, for this subset
+        result = evaluate(preds, run.path, hp.get("majority_class", 1), cfg.threshold, cfg.plots, writers=[writer],
                           timelines=cfg.timelines, hysteresis=hysteresis, prefix=cfg.subset)
-        result["worst_clips"] = evaluation_worst(cfg, out, track_views(tracks, preds, cfg.threshold), writer)
+        result["worst_clips"] = evaluation_worst(cfg, run.path, views, writer)
     metrics = {"checkpoint": str(Path(cfg.ckpt_path).resolve()), "subset": cfg.subset,
                "data": OmegaConf.to_container(data, resolve=True), "features": asdict(features), **result}
-    with replacing(out / "metrics.json") as (tmp,):  # whole or absent, never half a file
-        tmp.write_text(json.dumps(metrics, indent=2))
+    run.write_metrics(metrics)  # whole or absent, never half a file
     m, base, lat = result["metrics"], result["majority_baseline"], result["transition_latency_frames"]
     log.info("%s: %d tracks, %d frames scored; balanced accuracy %s (majority baseline %.3f), accuracy %.3f, "
              "walking recall %s, AUROC %s, ECE %.3f, transition latency median %s frames", cfg.subset, result["tracks"],
@@ -94,7 +101,7 @@ def evaluate_checkpoint(cfg: DictConfig) -> float:
                  h["flicker"]["truth_per_100"])
     if m.get("undefined"):
         log.warning("only one class among the scored frames: %s undefined", ", ".join(m["undefined"]))
-    log.info("metrics: %s", out / "metrics.json")
+    log.info("metrics: %s", run.metrics)
     return float(m.get("balanced_accuracy", float("nan")))
 
 

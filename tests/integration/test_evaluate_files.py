@@ -15,7 +15,7 @@ from omegaconf import OmegaConf
 from scipy.stats import rankdata
 
 from pedstate.errors import InputError
-from pedstate.evaluation.labelled import evaluate_files
+from pedstate.evaluation.files import evaluate_files
 from tests.helpers.checkpoints import CONFIGS, save_checkpoint
 from tests.helpers.cli import TINY, run_cli
 from tests.helpers.files import people, read_csv, write_alphapose

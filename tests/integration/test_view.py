@@ -10,7 +10,7 @@ import numpy as np
 import pytest
 from PIL import Image
 
-from pedstate.evaluation.labelled import evaluate_files
+from pedstate.evaluation.files import evaluate_files
 from pedstate.view import video as vio
 from pedstate.view.render import NO_PREDICTION_RGB, STANDING_RGB, WALKING_RGB
 from tests.helpers.cli import run_cli

@@ -13,8 +13,10 @@ import pytest
 from omegaconf import OmegaConf
 
 from pedstate.errors import InputError
-from pedstate.evaluation.labelled import evaluate_files, predicted_clips
-from pedstate.prediction.stream import find_clips
+from pedstate.evaluation.files import evaluate_files
+from pedstate.evaluation.robustness import perturber
+from pedstate.prediction.settings import PredictSettings
+from pedstate.prediction.stream import find_clips, predict_clips
 from pedstate.tracks.perturb import PERTURBATIONS
 from tests.helpers.checkpoints import CONFIGS, save_checkpoint
 from tests.helpers.files import people, write_alphapose
@@ -56,9 +58,11 @@ def config(ckpt, poses, labels, out, **kw):
 
 
 def predictions(cfg, perturbation=None) -> dict:
-    found = predicted_clips(cfg, find_clips(Path(cfg.input)), perturbation)
-    return {(clip, t.track_id): (t.frames.tobytes(), p.tobytes()) for clip, tracks, probs, _ in found
-            for t, p in zip(tracks, probs)}
+    settings = PredictSettings.of(cfg)
+    edit = None if perturbation is None else perturber(perturbation, settings, cfg.perturb_seed, cfg.source_fps)
+    found = predict_clips(find_clips(Path(cfg.input)), settings, edit)
+    return {(pred.clip, t.track_id): (t.frames.tobytes(), p.tobytes()) for pred in found
+            for t, p in zip(pred.tracks, pred.p_walking)}
 
 
 @pytest.fixture(scope="module")
