@@ -28,7 +28,7 @@ timelines: 6
 worst_clips: 3   # how many (with plots: true); 0: none
 worst_clips_video: null  # also the whole clip: mp4 (needs the `view` extra) | gif | null: sheets only
 
-# --- labelled pose files (pedstate.evaluation.labelled) ---------------------------------------
+# --- labelled pose files (pedstate.evaluation.files) ------------------------------------------
 # input: pose files as predict reads them (an AlphaPose/COCO JSON, a directory of them, OpenPose
 # directories); labels: a CSV clip,track,frame,action (walking | standing). Both given: the
 # clips are predicted exactly as `python -m pedstate.predict` does, then scored; `data` and

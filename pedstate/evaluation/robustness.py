@@ -145,8 +145,9 @@ def perturbed_scores(clips, settings, labels: dict, frames: LabelledFrames, patt
     for name in names:
         change = PERTURBATIONS[name]
         edit = perturber(change, settings, seed, source_fps)
-        p = probabilities(predict_clips(clips, settings, edit, level=logging.DEBUG, note=f"; perturbed: {name}"))
-        scores = group_scores(LabelledFrames.of(relabelled(labels, change, source_fps), p), pattern, threshold)
+        truth = relabelled(labels, change, source_fps)  # frames a change of rate renumbers keep their labels
+        predicted = predict_clips(clips, settings, edit, level=logging.DEBUG, note=f"; perturbed: {name}")
+        scores = group_scores(LabelledFrames.of(truth, probabilities(predicted)), pattern, threshold)
         out["perturbations"][name] = with_drops(scores, base)
         log.info(progress_line(name, out["perturbations"][name]))
     return out

@@ -74,12 +74,12 @@ def evaluate_source(cfg: DictConfig) -> float:
     if cfg.get("perturb"):
         raise InputError("config", "perturb", "the robustness report re-scores labelled pose files",
                          "pass input=<pose files> labels=<clip,track,frame,action CSV> with perturb=")
-    run = RunDir(cfg.paths.output_dir)
     net, features, hp = load_checkpoint(cfg.ckpt_path)
     data = data_config(cfg)
     tracks = load_subsets(cfg, data, features)[cfg.subset]
     preds = predict_tracks(net, tracks, features, cfg.batch_size)
     hysteresis = scored_band(cfg.threshold, cfg.get("hysteresis"))
+    run = RunDir(cfg.paths.output_dir)
     views = track_views(tracks, preds, cfg.threshold)
     with tensorboard_writer(run.path, cfg) as writer:  # the training run's test group and figures, for this subset
         result = evaluate(preds, run.path, hp.get("majority_class", 1), cfg.threshold, cfg.plots, writers=[writer],

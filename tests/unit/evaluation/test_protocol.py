@@ -242,3 +242,20 @@ def test_missing_checkpoint_names_the_path(tmp_path):
     cfg = OmegaConf.create({"ckpt_path": str(tmp_path / "nope.ckpt"), "paths": {"output_dir": str(tmp_path)}})
     with pytest.raises(InputError, match="nope.ckpt.*checkpoint not found"):
         evaluate_checkpoint(cfg)
+
+
+def test_labelled_frames_without_a_prediction_are_scored_wrong_beside_the_predicted_frames_alone():
+    from pedstate.evaluation.coverage import LabelledFrames
+
+    track = pred([1, 1, 0, 0, -1], [0.9, 0.4, 0.2, 0.1, 0.5])
+    labels = {("v", "t", f): y for f, y in enumerate([1, 1, 0, 0])} | {("v", "t", 7): 1, ("v", "t", 8): 0}
+    predicted = {("v", "t", f): float(p) for f, p in enumerate(track.p_walking)}
+    plain = evaluate_predictions([track])
+    r = evaluate_predictions([track], labelled=LabelledFrames.of(labels, predicted))
+    assert r["metrics_predicted_frames"] == plain["metrics"]  # the predicted frames alone, unchanged
+    assert r["coverage"] | {"fraction": 0} == {"labelled": 6, "predicted": 4, "missing": 2, "missing_walking": 1,
+                                               "missing_standing": 1, "fraction": 0}
+    assert r["metrics"]["frames"] == 6 and r["metrics"]["accuracy"] == pytest.approx(3 / 6)  # 0.4 and both missing
+    assert r["confusion_matrix"]["counts"] == [[2, 1], [2, 1]]  # a missing frame in the wrong column
+    assert r["majority_class"] == "walking" and r["majority_baseline"]["frames"] == 6
+    assert r["ece"] == plain["ece"] and r["track_start"] == plain["track_start"]  # need a probability: predicted only
