@@ -169,7 +169,7 @@ def predict_clips(clips, settings: PredictSettings, edit=None, est=None, level: 
     """Every clip of ``clips`` ((name, format, path) as ``find_clips`` gives them) predicted in
     this process, clip after clip, by one estimator (``est``, else ``estimator(settings)``), with a
     log line for each (at ``level``, ``note`` at its end); ``edit`` as ``read_clip`` takes it."""
-    est = est or estimator(settings)
+    est = estimator(settings) if est is None else est
     for k, (clip, fmt, path) in enumerate(clips, 1):
         prediction = predict_clip(est, clip, fmt, path, settings, edit)
         log.log(level, "[%d/%d] %s (%s): %s%s", k, len(clips), clip, fmt, prediction.account(), note)
