@@ -1,11 +1,12 @@
 """The command-line layer every ``python -m pedstate.<command>`` shares: where Hydra finds the
-configs, the resolvers they use, and one way to show a user's mistake.
+configs, the resolvers they use, and the one wrapper, ``command``, that every command goes through.
 
-A mistake in the user's files, config or overrides (``InputError``, ``ValueError``, an OmegaConf
-or instantiation error, a diverged run) and a full or failing disk are one line on stderr,
-``error: <file or key>: <problem> (fix: ...)``, and exit code 2; ``HYDRA_FULL_ERROR=1`` shows the
-traceback instead, and in a multirun the error goes on to Hydra, so that the sweep records the
-failed job and runs the rest.
+A mistake in the user's files, config or overrides (``InputError`` and its subclasses, an
+OmegaConf error, an instantiation error caused by one of those, a diverged run) and a full or
+failing disk are one line on stderr, ``error: <file or key>: <problem> (fix: ...)``, and exit code
+2; ``HYDRA_FULL_ERROR=1`` shows the traceback instead, and in a multirun the error goes on to
+Hydra, so that the sweep records the failed job and runs the rest. Any other error, a plain
+``ValueError`` from deep in the code included, is a bug: it raises with its traceback.
 """
 
 from __future__ import annotations
@@ -20,7 +21,7 @@ from omegaconf import OmegaConf
 
 from pedstate import locations
 from pedstate.atomic import disk_error
-from pedstate.errors import DivergedError, InputError
+from pedstate.errors import DivergedError, InputError, root_cause
 
 log = logging.getLogger("pedstate")
 
@@ -59,12 +60,43 @@ def config_error(err: Exception, config_name: str) -> str:
 def user_errors() -> tuple[type[BaseException], ...]:
     """The errors that are the user's to fix. Lightning's own is among them once Lightning is
     loaded (it cannot be raised before), so a command that needs no torch starts without it."""
-    from hydra.errors import InstantiationException
     from omegaconf.errors import OmegaConfBaseException
 
     lightning = lightning_exceptions()
     extra = (lightning.MisconfigurationException,) if lightning else ()
-    return InputError, ValueError, DivergedError, InstantiationException, OmegaConfBaseException, *extra
+    return InputError, DivergedError, OmegaConfBaseException, *extra
+
+
+def user_error(err: BaseException) -> BaseException | None:
+    """The error to show the user as one line, or None where ``err`` is no mistake of theirs.
+
+    Hydra wraps whatever a config's ``_target_`` raised in an ``InstantiationException``: that is
+    the user's where Hydra itself found the config wrong (no cause, a target it cannot import,
+    arguments the target does not take) or where the target raised a user error, and a bug, shown
+    with its traceback, where the target failed otherwise. A full or failing disk is the user's
+    to fix too, wherever it was met.
+
+    >>> from hydra.errors import InstantiationException
+    >>> def wrapped(cause):
+    ...     try:
+    ...         raise InstantiationException("Error in call to target 'Net'") from cause
+    ...     except InstantiationException as err:
+    ...         return err
+    >>> str(user_error(wrapped(InputError("config", "model.rnn", "must be 'gru' or 'lstm'"))))
+    "config: model.rnn: must be 'gru' or 'lstm'"
+    >>> user_error(wrapped(ValueError("a bug"))), user_error(ValueError("a bug"))
+    (None, None)
+    """
+    from hydra.errors import InstantiationException
+
+    if isinstance(err, InstantiationException):
+        cause = err.__cause__
+        if cause is None or isinstance(cause, (ImportError, TypeError)):
+            return err
+        return user_error(cause)
+    if isinstance(err, user_errors()):
+        return err
+    return disk_error(err)
 
 
 def lightning_exceptions():
@@ -77,8 +109,8 @@ def message(err: BaseException, config_name: str) -> str:
     from hydra.errors import InstantiationException
     from omegaconf.errors import OmegaConfBaseException
 
-    if isinstance(err, InstantiationException) and err.__cause__ is not None:
-        err = err.__cause__
+    if isinstance(err, InstantiationException):
+        err = root_cause(err)
     if isinstance(err, OmegaConfBaseException):
         return config_error(err, config_name)
     return str(err)
@@ -120,8 +152,7 @@ def user_facing(config_name: str, multirun: bool = False):
     try:
         yield
     except BaseException as err:
-        # a full or failing disk is the user's to fix too, wherever it was met
-        shown = err if isinstance(err, user_errors()) else disk_error(err)
+        shown = user_error(err)
         if shown is not None and not (multirun or os.environ.get("HYDRA_FULL_ERROR") == "1"):
             line = message(shown, config_name)
             if logging.getLogger().handlers:  # a Hydra command's log file keeps it too
@@ -192,23 +223,46 @@ def one_line_hydra_errors(config_name: str) -> None:
     hydra_utils.run_and_report = run_and_report
 
 
-def command(config_name: str):
-    """Make ``task(cfg)`` a Hydra entry point on ``conf/<config_name>.yaml``, its user errors
-    shown as ``user_facing`` shows them.
+def command(config_name: str, hydra: bool = True):
+    """The one wrapper of every ``python -m pedstate.<command>``: its user errors are shown as
+    ``user_facing`` shows them, other errors raise with their traceback.
+
+    ``hydra=True``: ``task(cfg)`` becomes a Hydra entry point on ``conf/<config_name>.yaml``.
+    ``hydra=False``: ``task(argv=None) -> int`` parses its own arguments (argparse) and runs
+    within ``user_facing(config_name)``; ``config_name`` is the config its overrides go to, if any.
 
     Example (``pedstate/export.py``)::
 
         @command("export")
         def main(cfg):
             export(cfg.ckpt_path or pretrained_checkpoint(), cfg.output, cfg.opset, cfg.tolerance)
+
+    and an argparse command (``pedstate/report.py``)::
+
+        @command("report", hydra=False)
+        def main(argv=None) -> int:
+            args = parser().parse_args(argv)
+            print(report(args.sweep_dir))
+            return 0
     """
-    import hydra
+    if not hydra:
+        def decorate_plain(task):
+            @functools.wraps(task)
+            def main(*args, **kwargs):
+                with user_facing(config_name):
+                    return task(*args, **kwargs)
+
+            return main
+
+        return decorate_plain
+
+    import hydra as hydra_
 
     register_resolvers()
     one_line_hydra_errors(config_name)
 
     def decorate(task):
-        @hydra.main(version_base="1.3", config_path=CONFIG_PATH, config_name=config_name)
+        @hydra_.main(version_base="1.3", config_path=CONFIG_PATH, config_name=config_name)
         @functools.wraps(task)
         def main(cfg):
             from hydra.core.hydra_config import HydraConfig

@@ -11,10 +11,11 @@ from __future__ import annotations
 import argparse
 import sys
 
-from pedstate.cli import user_facing
+from pedstate.cli import command
 from pedstate.reporting.jobs import SPLITS
 
 
+@command("report", hydra=False)
 def main(argv: list[str] | None = None) -> int:
     ap = argparse.ArgumentParser(prog="python -m pedstate.report", description=__doc__.split("\n\n")[0])
     ap.add_argument("sweep_dir", help="a multirun directory, e.g. outputs/train/multiruns/<time>_ablation_<pid>")
@@ -24,10 +25,9 @@ def main(argv: list[str] | None = None) -> int:
                          "last: the last epochs' (no epoch chosen on the validation frames); "
                          "default: test, or val for a sweep that ran no test (sweep=cv)")
     args = ap.parse_args(argv)
-    with user_facing("report"):
-        from pedstate.reporting.report import report
+    from pedstate.reporting.report import report
 
-        print(report(args.sweep_dir, plots=not args.no_plots, split=args.split))
+    print(report(args.sweep_dir, plots=not args.no_plots, split=args.split))
     return 0
 
 

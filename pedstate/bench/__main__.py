@@ -6,7 +6,6 @@ from __future__ import annotations
 
 import argparse
 import importlib
-import json
 import os
 import platform
 import sys
@@ -16,8 +15,11 @@ from pathlib import Path
 from pedstate.bench import SUITES
 from pedstate.bench.table import exit_code, suite_table
 from pedstate.bench.timing import load_average
+from pedstate.cli import command
+from pedstate.rundir import write_json
 
 
+@command("bench", hydra=False)  # an --out that cannot be written: one line, exit code 2
 def main(argv=None) -> int:
     ap = argparse.ArgumentParser(prog="python -m pedstate.bench", description=__doc__)
     ap.add_argument("--quick", action="store_true", help="small sizes, finishes in under a minute")
@@ -38,12 +40,9 @@ def main(argv=None) -> int:
               + "\n", flush=True)
         rows += ran
     out = Path(args.out)
-    out.parent.mkdir(parents=True, exist_ok=True)
     meta = {"quick": args.quick, "seconds": round(time.time() - started, 1), "python": platform.python_version(),
             "cpus": os.cpu_count(), "machine": platform.machine(), "unavailable": unavailable}
-    tmp = out.with_name(f".{out.name}.tmp")  # written whole, then renamed: never half a results file
-    tmp.write_text(json.dumps({"meta": meta, "rows": rows}, indent=2))
-    tmp.replace(out)
+    write_json(out, {"meta": meta, "rows": rows}, "--out")  # whole, then renamed: never half a results file
     print(f"[bench] figures written to {out}", file=sys.stderr)
     missed = [r["case"] for r in rows if r.get("met") is False]
     if missed or unavailable:

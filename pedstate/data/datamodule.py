@@ -12,6 +12,7 @@ from lightning.pytorch.overrides.distributed import UnrepeatedDistributedSampler
 from torch.utils.data import DataLoader
 
 from pedstate.data.sources import label_counts
+from pedstate.errors import InputError
 from pedstate.features import FeatureConfig, group_dims
 from pedstate.locations import cache_dir
 from pedstate.sequences import TrackDataset, TrackFeatures, WindowDataset, collate
@@ -44,16 +45,20 @@ class PoseDataModule(L.LightningDataModule):
                  windows_from_start: bool = False):
         super().__init__()
         if balance not in BALANCE:
-            raise ValueError(f"loader.balance must be one of {BALANCE}, got {balance!r}")
+            raise InputError("config", "loader", f"loader.balance must be one of {BALANCE}, got {balance!r}",
+                             f"choose one of {BALANCE}")
         sizes = {"batch_size": batch_size, "eval_batch_size": eval_batch_size, "max_len": max_len, "min_len": min_len}
         for key, value in sizes.items():  # torch's own message would not name the key
             if isinstance(value, bool) or not isinstance(value, int) or value < 1:
-                raise ValueError(f"loader.{key} must be a positive integer, got {value!r}")
+                raise InputError("config", "loader", f"loader.{key} must be a positive integer, got {value!r}",
+                                 f"e.g. loader.{key}=32")
         if min_len > max_len:
-            raise ValueError(f"loader.min_len ({min_len}) must not exceed loader.max_len ({max_len})")
+            raise InputError("config", "loader",
+                             f"loader.min_len ({min_len}) must not exceed loader.max_len ({max_len})",
+                             "lower loader.min_len")
         if body_shape is not None and feature_cache:
-            raise ValueError("loader.body_shape keeps its reshaped copies in RAM: set loader.feature_cache=false "
-                             "or loader.body_shape=null")
+            raise InputError("config", "loader", "loader.body_shape keeps its reshaped copies in RAM",
+                             "set loader.feature_cache=false or loader.body_shape=null")
         self.body_shape, self.windows_from_start = body_shape, bool(windows_from_start)
         self.source, self.features = source, features
         self.batch_size, self.eval_batch_size = batch_size, eval_batch_size
@@ -79,13 +84,15 @@ class PoseDataModule(L.LightningDataModule):
                                                  body_shape=self.body_shape if k == "train" else None, seed=self.seed)
                            for k, v in self.source.load().items()}
         if not self.tracks.get("train"):
-            raise ValueError("the data source yielded no training tracks")
+            raise InputError("config", "data", "the data source yielded no training tracks",
+                             "check data.root and the train subset")
         self.counts = {k: label_counts(v) for k, v in self.tracks.items()}
         short = sum(len(t) < self.min_len for t in self.tracks["train"])
         if short == len(self.tracks["train"]):
             longest = max(len(t) for t in self.tracks["train"])
-            raise ValueError(f"loader.min_len={self.min_len} is above every training track (the longest has "
-                             f"{longest} frames): no training window; lower loader.min_len")
+            raise InputError("config", "loader",
+                             f"loader.min_len={self.min_len} is above every training track (the longest "
+                             f"has {longest} frames): no training window", "lower loader.min_len")
         if short:
             log.info("train: %d tracks shorter than min_len=%d are not cut into windows", short, self.min_len)
 
@@ -134,8 +141,8 @@ class PoseDataModule(L.LightningDataModule):
         sampler = None
         if self.trainer is not None and self.trainer.world_size > 1:
             if len(ds) < self.trainer.world_size:  # a process without a batch would hang the others
-                raise ValueError(f"{subset}: {len(ds)} tracks cannot be shared by {self.trainer.world_size} "
-                                 "processes; use fewer devices or a larger subset")
+                raise InputError("config", "trainer.devices", f"{subset}: {len(ds)} tracks cannot be shared by "
+                                 f"{self.trainer.world_size} processes", "use fewer devices or a larger subset")
             # Lightning's default DistributedSampler repeats tracks to even out the processes;
             # this one gives each track to exactly one process, so metrics count every frame once.
             sampler = UnrepeatedDistributedSampler(ds, num_replicas=self.trainer.world_size,

@@ -60,21 +60,25 @@ class JaadSource:
         self.split = split
         self.subsets = {k: list(v) for k, v in (subsets or {"train": ["train"], "val": ["val"], "test": ["test"]}).items()}
         if holdout_every is not None and (holdout_every < 2 or "train" not in self.subsets or "val" in self.subsets):
-            raise ValueError("data.holdout_every needs an integer >= 2, a train subset and no val subset "
-                             f"(got holdout_every={holdout_every}, subsets={list(self.subsets)})")
+            raise InputError("config", "data",
+                             "data.holdout_every needs an integer >= 2, a train subset and no val subset "
+                             f"(got holdout_every={holdout_every}, subsets={list(self.subsets)})", "e.g. sweep=cv")
         if holdout_fold is not None and not (holdout_every and 0 <= holdout_fold < holdout_every):
-            raise ValueError(f"data.holdout_fold must be in 0..data.holdout_every-1 (got holdout_fold={holdout_fold}, "
-                             f"holdout_every={holdout_every})")
+            raise InputError("config", "data",
+                             f"data.holdout_fold must be in 0..data.holdout_every-1 (got holdout_fold="
+                             f"{holdout_fold}, holdout_every={holdout_every})", "e.g. data.holdout_fold=0")
         if not 0.0 < train_fraction <= 1.0 or (train_fraction < 1.0 and "train" not in self.subsets):
-            raise ValueError(f"data.train_fraction must be in (0, 1] and needs a train subset (got {train_fraction}, "
-                             f"subsets={list(self.subsets)})")
+            raise InputError("config", "data", f"data.train_fraction must be in (0, 1] and needs a train subset (got "
+                             f"{train_fraction}, subsets={list(self.subsets)})", "e.g. data.train_fraction=0.5")
         self.train_fraction = train_fraction
         self.holdout_every = holdout_every
         self.holdout_fold = holdout_every - 1 if holdout_every and holdout_fold is None else holdout_fold
         self.poses = Path(poses) if poses else None
         self.pose_format = check_format(pose_format)
         if max_occlusion not in OCCLUSION:
-            raise ValueError(f"data.max_occlusion must be one of {list(OCCLUSION)}, got {max_occlusion!r}")
+            raise InputError("config", "data",
+                             f"data.max_occlusion must be one of {list(OCCLUSION)}, got {max_occlusion!r}",
+                             "e.g. data.max_occlusion=part")
         self.max_occlusion = OCCLUSION[max_occlusion]
         self.min_height, self.min_iou, self.strict, self.require_pose = min_height, min_iou, strict, require_pose
         self.cache_dir = Path(cache_dir) / "jaad" if cache_dir else None

@@ -14,6 +14,7 @@ from pathlib import Path
 import numpy as np
 import torch
 
+from pedstate.errors import InputError
 from pedstate.evaluation.tensorboard import evaluation_scalars, frame_scalars, log_scalars, summary_writers
 from pedstate.metrics.calibration import expected_calibration_error
 from pedstate.metrics.frame_metrics import RANKING, array_metrics, confusion_matrix, defined, majority_baseline
@@ -42,7 +43,8 @@ def evaluate_predictions(preds: list[TrackPrediction], majority_class: int = 1, 
     those of its states (``state_metrics``)."""
     f = scored_frames(preds)
     if len(f["y"]) == 0:
-        raise ValueError("no scored frame (label walking/standing) in the evaluated tracks")
+        raise InputError("data", "labels", "no scored frame (label walking/standing) in the evaluated tracks",
+                         "evaluate tracks with walking or standing labels")
     return {
         "tracks": len(preds),
         "frames": frame_counts(preds, len(f["y"])),

@@ -17,6 +17,7 @@ from dataclasses import dataclass, field
 
 import numpy as np
 
+from pedstate.errors import InputError
 from pedstate.features import pose
 from pedstate.features.box import DIM as BOX_DIM
 from pedstate.features.box import box_features
@@ -45,17 +46,22 @@ class FeatureConfig:
         self.groups = list(self.groups)
         unknown = [g for g in self.groups if g not in GROUPS]
         if unknown or not self.groups:
-            raise ValueError(f"features.groups: unknown or empty groups {unknown or self.groups}; "
+            raise InputError("config", "features", f"features.groups: unknown or empty groups {unknown or self.groups}",
                              f"choose from {list(GROUPS)}")
         if len(set(self.groups)) != len(self.groups):
-            raise ValueError(f"features.groups lists a group twice: {self.groups}")
+            raise InputError("config", "features", f"features.groups lists a group twice: {self.groups}",
+                             "name each group once")
         if not isinstance(self.dynamic, bool):
-            raise ValueError(f"features.dynamic must be true or false, got {self.dynamic!r}")
+            raise InputError("config", "features", f"features.dynamic must be true or false, got {self.dynamic!r}",
+                             "features.dynamic=true")
         if isinstance(self.conf_threshold, bool) or not isinstance(self.conf_threshold, (int, float)) \
                 or not 0 <= self.conf_threshold <= 1:
-            raise ValueError(f"features.conf_threshold must be a number in [0, 1], got {self.conf_threshold!r}")
+            raise InputError("config", "features",
+                             f"features.conf_threshold must be a number in [0, 1], got {self.conf_threshold!r}",
+                             "e.g. features.conf_threshold=0.2")
         if not self.dynamic and self.groups == ["angle_dynamic"]:
-            raise ValueError("features: angle_dynamic is the only group but dynamic=false removes it")
+            raise InputError("config", "features", "angle_dynamic is the only group but dynamic=false removes it",
+                             "add a group or set features.dynamic=true")
         if not self.dynamic:
             self.groups = [g for g in self.groups if g != "angle_dynamic"]
 

@@ -17,6 +17,7 @@ from dataclasses import asdict, dataclass
 import torch
 from torch import nn
 
+from pedstate.errors import InputError
 from pedstate.model.embedding import GroupEmbedding
 
 State = torch.Tensor | tuple[torch.Tensor, torch.Tensor]
@@ -37,11 +38,14 @@ class NetConfig:
         for key in ("embed_dim", "hidden_size", "num_layers"):
             value = getattr(self, key)
             if isinstance(value, bool) or not isinstance(value, int) or value < 1:
-                raise ValueError(f"model.{key} must be a positive integer, got {value!r}")
+                raise InputError("config", "model", f"model.{key} must be a positive integer, got {value!r}",
+                                 f"e.g. model.{key}=2")
         if isinstance(self.dropout, bool) or not isinstance(self.dropout, (int, float)) or not 0 <= self.dropout < 1:
-            raise ValueError(f"model.dropout must be a number in [0, 1), got {self.dropout!r}")
+            raise InputError("config", "model", f"model.dropout must be a number in [0, 1), got {self.dropout!r}",
+                             "e.g. model.dropout=0.2")
         if self.rnn not in ("gru", "lstm"):
-            raise ValueError(f"model.rnn must be 'gru' or 'lstm', got {self.rnn!r}")
+            raise InputError("config", "model", f"model.rnn must be 'gru' or 'lstm', got {self.rnn!r}",
+                             "pass model=gru or model=lstm")
 
 
 class MotionStateNet(nn.Module):

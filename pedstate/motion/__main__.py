@@ -14,7 +14,7 @@ The shipped library was built by:
 import argparse
 import sys
 
-from pedstate.cli import user_facing
+from pedstate.cli import command
 from pedstate.motion.labels import FPS
 from pedstate.motion.library import Library, import_bvh
 
@@ -31,6 +31,7 @@ def describe(lib: Library) -> str:
     return "\n".join(lines)
 
 
+@command("motion", hydra=False)  # a bad file, map or directory: one line, exit code 2
 def main(argv=None) -> int:
     ap = argparse.ArgumentParser(prog="python -m pedstate.motion", description=__doc__,
                                  formatter_class=argparse.RawDescriptionHelpFormatter)
@@ -43,9 +44,8 @@ def main(argv=None) -> int:
     show = sub.add_parser("show", help="what a library holds")
     show.add_argument("directory", nargs="?", default=None, help="default: the shipped library")
     a = ap.parse_args(argv)
-    with user_facing("motion"):  # a bad file, map or directory: one line, exit code 2
-        lib = import_bvh(a.sources, a.output, a.map, a.index) if a.command == "import" else Library(a.directory)
-        print(describe(lib))
+    lib = import_bvh(a.sources, a.output, a.map, a.index) if a.command == "import" else Library(a.directory)
+    print(describe(lib))
     return 0
 
 

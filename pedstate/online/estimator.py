@@ -102,7 +102,7 @@ class OnlineEstimator:
                 "numpy": lambda: NumpyNet(step.fold_weights(net), net.config.rnn),
                 "fast": lambda: FastNet(step.fold_weights(net), net.config.rnn)}
         if backend not in make:
-            raise ValueError(f"backend must be one of {BACKENDS}, got {backend!r}")
+            raise InputError("config", "backend", f"must be one of {BACKENDS}, got {backend!r}", "e.g. backend=auto")
         return cls(make[backend](), cfg, list(net.config.group_dims), max_age, image_width=image_width,
                    hysteresis=hysteresis)
 
@@ -154,7 +154,9 @@ class OnlineEstimator:
             load = FastNet.load if backend == "fast" else NumpyNet.load
             net = load(export_file(path, meta.get("numpy_weights"), "numpy_weights"))
         else:
-            raise ValueError(f"an export runs on backend 'onnx', 'fast', 'numpy' or 'auto', got {backend!r}")
+            raise InputError("config", "backend",
+                             f"an export runs on backend 'onnx', 'fast', 'numpy' or 'auto', got {backend!r}",
+                             "e.g. backend=auto")
         return cls(net, FeatureConfig(**meta["features"]), meta["groups"], max_age, image_width=image_width,
                    hysteresis=hysteresis)
 

@@ -21,6 +21,7 @@ from pathlib import Path
 import numpy as np
 
 from pedstate.atomic import replacing
+from pedstate.errors import InputError
 
 
 def export(ckpt_path: str | Path, output: str | Path = "model.onnx", opset: int = 17,
@@ -36,7 +37,7 @@ def export(ckpt_path: str | Path, output: str | Path = "model.onnx", opset: int 
     net, features, _ = load_checkpoint(ckpt_path)  # refuses non-finite weights, naming the tensor
     out = Path(output)
     if out.suffix != ".onnx":
-        raise ValueError(f"output={output}: the model file must end in .onnx")
+        raise InputError(output, "output", "the model file must end in .onnx", "pass output=<name>.onnx")
     meta_path, npz_path = out.with_suffix(".json"), out.with_suffix(".npz")
     weights = fold_weights(net)
     dims = net.config.group_dims
@@ -93,7 +94,9 @@ def check_graph(net, features, graph, tolerance: float, frames: int = 60, n: int
         a, b = (e.update_arrays(f, ids, kp[f][m], boxes[f][m]) for e in (ref, est))
         worst = max(worst, float(np.abs(a - b).max(initial=0.0)))
     if not worst <= tolerance:
-        raise ValueError(f"exported frame graph differs from torch by {worst:.2e} > tolerance={tolerance}")
+        raise InputError("config", "tolerance",
+                         f"exported frame graph differs from torch by {worst:.2e} > tolerance={tolerance}",
+                         "check the checkpoint, or raise tolerance=")
     return worst
 
 
@@ -108,10 +111,14 @@ def check(reference, backends: dict, D: int, S: int, tolerance: float, n: int = 
     p_ref, s_ref = reference.step(x, s)
     diffs = {}
     if not (np.isfinite(p_ref).all() and np.isfinite(s_ref).all()):
-        raise ValueError("the model's own outputs are not finite on the self-check's inputs: nothing to export")
+        raise InputError("checkpoint", "weights",
+                         "the model's own outputs are not finite on the self-check's inputs: nothing to export",
+                         "export a checkpoint of a run that trained well")
     for name, b in backends.items():
         p, st = b.step(x, s)
         diffs[name] = float(max(np.abs(p - p_ref).max(), np.abs(st - s_ref).max()))
         if not diffs[name] <= tolerance:  # written so that NaN fails too
-            raise ValueError(f"exported {name} backend differs from torch by {diffs[name]:.2e} > tolerance={tolerance}")
+            raise InputError("config", "tolerance",
+                             f"exported {name} backend differs from torch by {diffs[name]:.2e} > tolerance={tolerance}",
+                             "check the checkpoint, or raise tolerance=")
     return diffs

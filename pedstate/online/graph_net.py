@@ -6,6 +6,7 @@ from __future__ import annotations
 from pathlib import Path
 
 import numpy as np
+from pedstate.errors import InputError
 
 
 class GraphNet:
@@ -23,8 +24,9 @@ class GraphNet:
         self.session = session(model, threads)
         shapes = {i.name: i.shape for i in self.session.get_inputs()}
         if "state" not in shapes or "features" in shapes:
-            raise ValueError("not a frame graph (inputs keypoints/boxes, state, history): export it again with "
-                             "python -m pedstate.export")
+            raise InputError(model if isinstance(model, (str, Path)) else "model", "inputs",
+                             "not a frame graph (inputs keypoints/boxes, state, history)",
+                             "export it again with python -m pedstate.export")
         self.inputs = list(shapes)
         self.state_size = shapes["state"][1]
         self.history_size = shapes["history"][1] if "history" in shapes else 0

@@ -11,7 +11,7 @@ import argparse
 import sys
 from pathlib import Path
 
-from pedstate.cli import user_facing
+from pedstate.cli import command
 from pedstate.locations import PRETRAINED, PRETRAINED_FILES
 
 
@@ -22,6 +22,7 @@ def seeds(text: str) -> tuple[int, ...]:
         raise argparse.ArgumentTypeError(f"seeds are integers separated by commas, e.g. 0,1,2; got {text!r}") from None
 
 
+@command("train", hydra=False)  # its overrides are the training config's
 def main(argv=None) -> int:
     ap = argparse.ArgumentParser(prog="python -m pedstate.pretrained", description=__doc__.splitlines()[0])
     ap.add_argument("--output", type=Path, default=PRETRAINED, help="where the six files go (default: the package)")
@@ -31,10 +32,9 @@ def main(argv=None) -> int:
                          "callbacks=averaged seed=N) to merge instead of training; once per run")
     ap.add_argument("overrides", nargs="*", help="training overrides, e.g. data.num_videos=120")
     args = ap.parse_args(argv)
-    with user_facing("train"):
-        from pedstate.training.shipped import SEEDS, build
+    from pedstate.training.shipped import SEEDS, build
 
-        metrics = build(args.output, args.overrides, args.seeds or SEEDS, args.runs)
+    metrics = build(args.output, args.overrides, args.seeds or SEEDS, args.runs)
     test = metrics.get("test", {})
     print(f"wrote {', '.join(PRETRAINED_FILES)} to {args.output}; test balanced accuracy {test.get('balanced_accuracy')}")
     return 0

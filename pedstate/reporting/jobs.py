@@ -9,6 +9,7 @@ planned but never started has no directory (planned jobs are re-derived from
 
 from __future__ import annotations
 
+import itertools
 import json
 from dataclasses import dataclass, field
 from pathlib import Path
@@ -44,7 +45,8 @@ class Job:
         return self.status == FINISHED
 
     def settings(self) -> dict[str, str]:
-        return dict(o.lstrip("+~").split("=", 1) for o in self.overrides if "=" in o)
+        return {o.key_or_group: o.get_value_element_as_str() for o in parse_overrides(self.overrides)
+                if o.value_type is not None}  # a deletion (~key) sets nothing
 
 
 def _order(name: str):
@@ -73,19 +75,33 @@ def planned_jobs(sweep_dir: Path) -> list[list[str]] | None:
     cfg = OmegaConf.load(path)
     if not str(OmegaConf.select(cfg, "hydra.sweeper._target_", default="")).endswith("BasicSweeper"):
         return None
-    from hydra._internal.core_plugins.basic_sweeper import BasicSweeper
-    from hydra.core.override_parser.overrides_parser import OverridesParser
-
     params = OmegaConf.select(cfg, "hydra.sweeper.params") or {}
     args = [f"{k}={v}" for k, v in params.items()] + list(OmegaConf.select(cfg, "hydra.overrides.task") or [])
-    return [job for batch in BasicSweeper.split_arguments(OverridesParser.create().parse_overrides(args), None)
-            for job in batch]
+    # as the grid sweeper expands them: per key its last override, each sweep's values, every combination
+    choices = {}
+    for o in parse_overrides(args):
+        key = o.get_key_element()
+        if not o.is_sweep_override():
+            choices[key] = [f"{key}={o.get_value_element_as_str()}"]
+        elif o.is_discrete_sweep():
+            choices[key] = [f"{key}={v}" for v in o.sweep_string_iterator()]
+        else:  # a range or interval: no grid of it
+            return None
+    return [list(job) for job in itertools.product(*choices.values())]
+
+
+def parse_overrides(overrides: list[str]):
+    """Hydra's own reading of command-line overrides (its public parser), one ``Override`` each."""
+    from hydra.core.override_parser.overrides_parser import OverridesParser
+
+    return OverridesParser.create().parse_overrides(list(overrides))
 
 
 def collect(sweep_dir: str | Path, split: str = "test") -> list[Job]:
     """All jobs of a multirun directory, in job order, scored on ``split``; raise if it holds none."""
     if split not in SPLITS:
-        raise ValueError(f"split must be one of {list(SPLITS)}, got {split!r}")
+        raise InputError("command line", "--split", f"must be one of {list(SPLITS)}, got {split!r}",
+                         "pass --split test, val or last")
     sweep_dir = Path(sweep_dir)
     if not sweep_dir.is_dir():
         raise InputError(sweep_dir, "sweep_dir", "no such directory",

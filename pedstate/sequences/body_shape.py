@@ -27,6 +27,7 @@ from dataclasses import dataclass
 
 import numpy as np
 
+from pedstate.errors import InputError
 from pedstate.tracks.perturb import HIPS, SHOULDERS, limbs_scaled, spread, torso_scaled
 from pedstate.tracks.track import Track
 
@@ -45,15 +46,20 @@ class BodyShape:
 
     def __post_init__(self):
         if isinstance(self.copies, bool) or not isinstance(self.copies, int) or self.copies < 1:
-            raise ValueError(f"loader.body_shape.copies must be a positive integer, got {self.copies!r}")
+            raise InputError("config", "loader",
+                             f"loader.body_shape.copies must be a positive integer, got {self.copies!r}",
+                             "e.g. loader.body_shape.copies=2")
         self.hip_width, self.shoulder_width = tuple(self.hip_width), tuple(self.shoulder_width)
         for name in ("hip_width", "shoulder_width"):
             lo, hi = getattr(self, name)
             if not 0 < lo <= hi:
-                raise ValueError(f"loader.body_shape.{name} must be [low, high] with 0 < low <= high, got {[lo, hi]}")
+                raise InputError("config", "loader",
+                                 f"loader.body_shape.{name} must be [low, high] with 0 < low <= high, got {[lo, hi]}",
+                                 f"e.g. loader.body_shape.{name}=[0.8,1.2]")
         for name in ("limb_length", "torso_length"):
             if not 0 <= getattr(self, name) < 1:
-                raise ValueError(f"loader.body_shape.{name} must be a standard deviation in [0, 1)")
+                raise InputError("config", "loader", f"loader.body_shape.{name} must be a standard deviation in [0, 1)",
+                                 f"e.g. loader.body_shape.{name}=0.05")
 
     def __call__(self, track: Track, rng: np.random.Generator) -> Track:
         """The track with one random build: the robustness report's width, limb and torso

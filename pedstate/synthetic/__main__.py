@@ -2,18 +2,19 @@
 
 Generates (or reuses) the synthetic dataset and prints its statistics; by default the one a
 default training run uses (conf/data/default.yaml, under the same cache). --compare also prints
-its box dynamics beside those of a JAAD tree's train and val videos (pedstate.synthetic.compare).
+its box dynamics beside those of a JAAD tree's train and val videos (pedstate.compare).
 """
 
 import argparse
 import sys
 import time
 
-from pedstate.cli import user_facing
+from pedstate.cli import command
 from pedstate.locations import cache_dir
 from pedstate.synthetic import NUM_VIDEOS, dataset_stats, format_stats, generate
 
 
+@command("synthetic", hydra=False)  # a wrong --compare path: one line, exit code 2
 def main(argv=None) -> int:
     ap = argparse.ArgumentParser(prog="python -m pedstate.synthetic", description=__doc__)
     ap.add_argument("--num-videos", type=int, default=NUM_VIDEOS)
@@ -25,9 +26,7 @@ def main(argv=None) -> int:
     ap.add_argument("--no-progress", action="store_true")
     ap.add_argument("--compare", metavar="JAAD", help="a JAAD checkout: print box dynamics beside its train+val")
     ap.add_argument("--jaad-split", default="high_visibility", help="the split_ids/ of --compare to read")
-    a = ap.parse_args(argv)
-    with user_facing("synthetic"):  # a wrong --compare path: one line, exit code 2
-        return generate_and_describe(a)
+    return generate_and_describe(ap.parse_args(argv))
 
 
 def generate_and_describe(a: argparse.Namespace) -> int:
@@ -37,15 +36,9 @@ def generate_and_describe(a: argparse.Namespace) -> int:
     print(f"dataset: {out}  ({time.perf_counter() - t0:.1f} s)")
     print(format_stats(dataset_stats(out)))
     if a.compare:
-        from pedstate.data.sources import JaadSource
-        from pedstate.synthetic.compare import box_dynamics, format_comparison
+        from pedstate.compare import compare_with_jaad
 
-        ours = JaadSource(str(out), subsets={"all": ["train", "val", "test"]}, cache_dir=str(cache)).load()["all"]
-        real = JaadSource(a.compare, split=a.jaad_split, subsets={"train+val": ["train", "val"]},
-                          cache_dir=str(cache)).load()["train+val"]
-        print(f"\nbox dynamics, mean per frame (generated: all {len(ours)} tracks; JAAD {a.jaad_split}: "
-              f"{len(real)} train+val tracks)")
-        print(format_comparison(box_dynamics(ours), box_dynamics(real)))
+        print(f"\n{compare_with_jaad(out, a.compare, a.jaad_split, cache)}")
     return 0
 
 

@@ -26,6 +26,7 @@ from pathlib import Path
 
 import numpy as np
 
+from pedstate.errors import InputError
 from pedstate.synthetic import filmed, scene, writer
 
 log = logging.getLogger(__name__)
@@ -61,7 +62,8 @@ def resolve_params(num_videos: int, seed: int, params: dict) -> dict:
     p.update(num_videos=int(num_videos), seed=int(seed), version=GENERATOR_VERSION)
     fraction = float(params.get("library_fraction") or 0.0)
     if not 0.0 <= fraction <= 1.0:
-        raise ValueError(f"library_fraction must be in [0, 1], got {fraction}")
+        raise InputError("config", "data", f"library_fraction must be in [0, 1], got {fraction}",
+                         "e.g. data.library_fraction=0.8")
     if fraction > 0:
         lib = params.get("motion_library") or None
         lib = str(Path(lib).resolve()) if lib else None

@@ -22,7 +22,8 @@ PER_FRAME = {"openpose"}  # formats stored as a directory of files per video
 
 def check_format(fmt: str) -> str:
     if fmt not in READERS:
-        raise ValueError(f"data.pose_format must be one of {sorted(READERS)}, got {fmt!r}")
+        raise InputError("config", "data", f"data.pose_format must be one of {sorted(READERS)}, got {fmt!r}",
+                         "e.g. data.pose_format=alphapose")
     return fmt
 
 

@@ -22,7 +22,7 @@ import traceback
 from pathlib import Path
 
 from pedstate.atomic import disk_error
-from pedstate.errors import DiskError, DivergedError, InputError
+from pedstate.errors import DiskError, DivergedError, InputError, describe  # describe: status.json's error
 
 log = logging.getLogger(__name__)
 STATUS_FILE = "status.json"
@@ -103,23 +103,6 @@ def check_finite(out: Path) -> None:
     if loss is not None and not (math.isfinite(loss) and loss < DIVERGED_LOSS):
         raise DivergedError(f"training diverged: val/loss is {loss} (see {path}); "
                             "lower optimizer.lr or check the features for outliers")
-
-
-def describe(err: BaseException) -> str:
-    """The error in one line, the root cause first (Hydra wraps errors of instantiated targets).
-
-    >>> try:
-    ...     try:
-    ...         raise ValueError("model.rnn must be 'gru' or 'lstm'")
-    ...     except ValueError as e:
-    ...         raise RuntimeError("Error in call to target 'MotionStateNet'") from e
-    ... except RuntimeError as e:
-    ...     describe(e)
-    "ValueError: model.rnn must be 'gru' or 'lstm' (in RuntimeError: Error in call to target 'MotionStateNet')"
-    """
-    one_line = lambda e: " ".join(f"{type(e).__name__}: {e}".split())  # noqa: E731
-    cause = err.__cause__
-    return f"{one_line(cause)} (in {one_line(err)})" if cause is not None else one_line(err)
 
 
 def launching_process() -> bool:

@@ -151,8 +151,9 @@ def train(cfg: DictConfig, overrides: list[str] = ()) -> float | None:
     dm, module = build(cfg)
     if cfg.get("init_weights"):
         if cfg.ckpt_path:
-            raise ValueError("init_weights and ckpt_path both given: init_weights starts a new run from a "
-                             "checkpoint's weights, ckpt_path continues its training; pass one")
+            raise InputError("config", "init_weights",
+                             "init_weights and ckpt_path both given: init_weights starts a new run "
+                             "from a checkpoint's weights, ckpt_path continues its training", "pass one of them")
         # a new run from another run's network (pretrain on one source, fine-tune on another)
         module.net.load_state_dict(check_checkpoint(cfg.init_weights, module).state_dict())
         if cfg.trainer.max_epochs:  # trained uncalibrated, fitted again after training; 0 epochs tests it as it is

@@ -21,6 +21,7 @@ from pathlib import Path
 
 from omegaconf import OmegaConf
 
+from pedstate.errors import InputError
 from pedstate.locations import PRETRAINED_FILES
 
 # The default run, with the scale group (approach and retreat show where the legs move mostly in
@@ -52,7 +53,8 @@ def check_one_recipe(runs: list[Path]) -> None:
         other = {k: v for k, v in cfg.items() if k not in PER_RUN}
         if other != first:
             keys = sorted(k for k in first.keys() | other.keys() if first.get(k) != other.get(k))
-            raise ValueError(f"{run}: its config differs from {runs[0]}'s in {keys}: merge runs of one recipe")
+            raise InputError(run / "config.yaml", "--run", f"its config differs from {runs[0]}'s in {keys}",
+                             "merge runs of one recipe")
 
 
 def run_module(module: str, *args: str) -> None:

@@ -30,7 +30,8 @@ LAYERS = [
     "cli",          # the command-line layer
 ]
 # The commands: each module here, and every package's __main__, may import anything below it.
-COMMANDS = {"train", "evaluate", "calibrate", "ensemble", "predict", "export", "report", "bench", "pretrained"}
+COMMANDS = {"train", "evaluate", "calibrate", "ensemble", "predict", "export", "report", "bench", "pretrained",
+            "link_quality", "compare"}
 
 
 def module_name(path: Path) -> str:

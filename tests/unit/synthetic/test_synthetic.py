@@ -300,7 +300,7 @@ def test_plot_samples(tmp_path):
 
 
 def _reference_dynamics(track, lo, hi, state):
-    """Frame by frame, the definition in pedstate.synthetic.compare."""
+    """Frame by frame, the definition in pedstate.compare."""
     rows = []
     b, lab, fr = track.boxes.astype(float), track.labels, track.frames
     for i in range(2, len(b)):
@@ -317,7 +317,7 @@ def _reference_dynamics(track, lo, hi, state):
 
 @pytest.mark.parametrize("case", ["walking", "mixed labels", "frame gap"])
 def test_box_dynamics_matches_a_frame_by_frame_reference(case):
-    from pedstate.synthetic.compare import MEASURES, box_dynamics
+    from pedstate.compare import MEASURES, box_dynamics
     from pedstate.tracks.track import Track
 
     rng = np.random.default_rng(len(case))

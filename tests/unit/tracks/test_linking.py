@@ -9,7 +9,7 @@ import numpy as np
 import pytest
 
 from pedstate.tracks.detections import Detection
-from pedstate.tracks.link_quality import compare, main, score_linking
+from pedstate.link_quality import compare, main, score_linking
 from pedstate.tracks.linking import link_detections, link_greedy, oks
 from tests.helpers.tracks import SHARED, make_track
 

@@ -1,6 +1,6 @@
 """How well linked tracks follow annotated pedestrians: fragments and identity switches.
 
-``python -m pedstate.tracks.link_quality [SAMPLE_DIR] [--annotations JAAD/annotations]`` links the
+``python -m pedstate.link_quality SAMPLE_DIR --annotations JAAD/annotations`` links the
 OpenPose sample (one directory of per-frame files per JAAD video) twice, with the earlier greedy
 frame-to-frame linking (``link_greedy``, its defaults) and with the assignment linking
 (``link_detections``, its defaults), and prints one table.
@@ -12,20 +12,25 @@ least ``min_iou``. Then, per annotated pedestrian that some detection matched:
 - identity switches: how often its matched track changes from one matched frame to the next
   (as CLEAR-MOT counts them).
 ``mixed`` counts linked tracks matched to more than one pedestrian (a track that jumped).
+
+Example, with the OpenPose sample and a JAAD checkout beside this one::
+
+    python -m pedstate.link_quality ../shared/JAAD_openpose_sample --annotations ../shared/JAAD/annotations
 """
 
 from __future__ import annotations
 
 import argparse
 import sys
-import xml.etree.ElementTree as ET
 from collections import defaultdict
 from pathlib import Path
 
 import numpy as np
 from scipy.optimize import linear_sum_assignment
 
+from pedstate.cli import command
 from pedstate.errors import InputError
+from pedstate.tracks.jaad import parse_xml
 from pedstate.tracks.matching import iou
 from pedstate.tracks.track import Track
 
@@ -38,7 +43,7 @@ def annotated_boxes(xml_path: Path, first: int, last: int) -> dict[str, dict[int
     if not xml_path.is_file():
         raise InputError(xml_path, "annotations", "not found", "pass --annotations <JAAD>/annotations")
     out: dict[str, dict[int, np.ndarray]] = {}
-    for track in ET.parse(xml_path).getroot().iter("track"):
+    for track in parse_xml(xml_path).iter("track"):
         if track.get("label") not in PEDESTRIAN_LABELS:
             continue
         for box in track.iter("box"):
@@ -100,6 +105,8 @@ def compare(sample: Path, annotations: Path, min_iou: float = 0.3, **linking) ->
     from pedstate.tracks.linking import link_detections, link_greedy
     from pedstate.tracks.openpose import read_openpose
 
+    if not Path(sample).is_dir():
+        raise InputError(sample, "sample", "no such directory", "pass the JAAD_openpose_sample path")
     videos = sorted(d for d in Path(sample).iterdir() if d.is_dir())
     if not videos:
         raise InputError(sample, "sample", "no per-video OpenPose directories", "pass the JAAD_openpose_sample path")
@@ -133,22 +140,19 @@ def markdown(rows: list[dict]) -> str:
     return "\n".join(lines)
 
 
+@command("link_quality", hydra=False)  # a missing sample or annotation file: one line, exit code 2
 def main(argv=None) -> int:
-    ap = argparse.ArgumentParser(prog="python -m pedstate.tracks.link_quality", description=__doc__.split("\n")[0])
-    ap.add_argument("sample", nargs="?", default="../shared/JAAD_openpose_sample",
-                    help="directory of per-video OpenPose directories named like the JAAD videos")
-    ap.add_argument("--annotations", default="../shared/JAAD/annotations", help="JAAD's annotations/ directory")
+    ap = argparse.ArgumentParser(prog="python -m pedstate.link_quality", description=__doc__.split("\n")[0])
+    ap.add_argument("sample", help="directory of per-video OpenPose directories named like the JAAD videos, "
+                    "e.g. JAAD_openpose_sample")
+    ap.add_argument("--annotations", required=True, help="JAAD's annotations/ directory")
     ap.add_argument("--min-iou", type=float, default=0.3, help="IoU a detection needs to match an annotated box")
     ap.add_argument("--max-gap", type=int, default=12, help="link_detections: frames a track may go undetected")
     ap.add_argument("--min-similarity", type=float, default=0.3, help="link_detections: similarity a pair needs")
     ap.add_argument("--iou-weight", type=float, default=0.5, help="link_detections: weight of IoU against OKS")
     args = ap.parse_args(argv)
     linking = {"max_gap": args.max_gap, "min_similarity": args.min_similarity, "iou_weight": args.iou_weight}
-    try:
-        print(markdown(compare(Path(args.sample), Path(args.annotations), args.min_iou, **linking)))
-    except InputError as err:
-        print(f"error: {err}", file=sys.stderr)
-        return 2
+    print(markdown(compare(Path(args.sample), Path(args.annotations), args.min_iou, **linking)))
     return 0
 
 

@@ -1,4 +1,5 @@
-"""How the generated annotation boxes move, beside a real JAAD tree's.
+"""How the generated annotation boxes move, beside a real JAAD tree's: ``--compare`` of
+``python -m pedstate.synthetic``.
 
 The box track is all a box-only model sees, so these numbers say how close its cues in the
 generated data are to JAAD's: per motion state and box-height band, the mean per-frame change
@@ -6,13 +7,16 @@ of log width and log height, and the box centre's lateral motion and jerk in box
 runs of three consecutive frames with one label count.
 
 ``python -m pedstate.synthetic --compare ../shared/JAAD`` prints both (JAAD's train and val
-videos only: the test set stays out of every choice made on the generator).
+videos only: the test set stays out of every choice made on the generator). It reads both trees
+with the track source of training (``pedstate.data.JaadSource``), which is why it is a command's
+and not the generator's: the data layer builds on the generator, not the other way round.
 """
 
 from __future__ import annotations
 
 import numpy as np
 
+from pedstate.data.sources import JaadSource
 from pedstate.tracks.track import Track
 
 HEIGHT_BANDS = ((60, 120), (120, 250), (250, 600))
@@ -71,3 +75,13 @@ def format_comparison(ours: dict, real: dict, names=("generated", "JAAD")) -> st
                 ratio = row[k] / other[k] if other[k] else float("nan")
                 lines.append(f"{'':<9} {'':<11} {k:<10} {row[k]:>10.4f} {other[k]:>10.4f} {ratio:>6.2f}")
     return "\n".join(lines)
+
+
+def compare_with_jaad(generated, jaad, split: str, cache_dir) -> str:
+    """The box dynamics of every video of the generated tree beside those of the train and val
+    videos of ``split`` of the JAAD tree ``jaad``, as printed by ``--compare``."""
+    ours = JaadSource(str(generated), subsets={"all": ["train", "val", "test"]}, cache_dir=str(cache_dir)).load()["all"]
+    real = JaadSource(str(jaad), split=split, subsets={"train+val": ["train", "val"]},
+                      cache_dir=str(cache_dir)).load()["train+val"]
+    return (f"box dynamics, mean per frame (generated: all {len(ours)} tracks; JAAD {split}: "
+            f"{len(real)} train+val tracks)\n{format_comparison(box_dynamics(ours), box_dynamics(real))}")
