@@ -12,6 +12,7 @@ import sys
 import time
 from pathlib import Path
 
+from pedstate.atomic import writable
 from pedstate.bench import SUITES
 from pedstate.bench.table import exit_code, suite_table
 from pedstate.bench.timing import load_average
@@ -26,6 +27,7 @@ def main(argv=None) -> int:
     ap.add_argument("--only", nargs="*", choices=SUITES, help="run only these suites")
     ap.add_argument("--out", default="benchmarks/results.json", help="where to write the figures")
     args = ap.parse_args(argv)
+    writable(Path(args.out), "--out")  # an --out that cannot be written is said before the suites run
     rows, unavailable, started = [], {}, time.time()
     for name in args.only or SUITES:
         try:

@@ -12,6 +12,7 @@ import sys
 from pathlib import Path
 
 from pedstate.cli import command
+from pedstate.errors import InputError
 from pedstate.locations import PRETRAINED, PRETRAINED_FILES
 
 
@@ -32,6 +33,10 @@ def main(argv=None) -> int:
                          "callbacks=averaged seed=N) to merge instead of training; once per run")
     ap.add_argument("overrides", nargs="*", help="training overrides, e.g. data.num_videos=120")
     args = ap.parse_args(argv)
+    for run in args.runs or []:
+        if not (run / "config.yaml").is_file():
+            raise InputError(run, "--run", "no config.yaml here: not a pedstate run directory",
+                             "pass a finished run of the recipe, e.g. outputs/train/runs/<run>")
     from pedstate.training.shipped import SEEDS, build
 
     metrics = build(args.output, args.overrides, args.seeds or SEEDS, args.runs)

@@ -15,7 +15,7 @@ maximising a similarity that combines
 A track missed by the detector for up to ``max_gap`` frames is continued when it is found
 again (a restarted track would restart the model's recurrent state). Linking only ever looks
 at past frames, so it runs online beside the estimator. ``link_greedy`` is the earlier
-frame-to-frame greedy IoU linking, kept as the baseline that ``pedstate.tracks.link_quality``
+frame-to-frame greedy IoU linking, kept as the baseline that ``pedstate.link_quality``
 measures against.
 """
 

@@ -1,4 +1,4 @@
-"""Every command shows a user's mistake the same way (``pedstate.cli.user_facing``): exit code 2,
+"""Every command shows a user's mistake the same way (``pedstate.cli.command``): exit code 2,
 one line naming the file or the key, no traceback; ``HYDRA_FULL_ERROR=1`` gives the traceback."""
 
 from __future__ import annotations
@@ -18,6 +18,11 @@ MISTAKES = {  # command -> (its arguments with one mistake, what the message mus
     "pedstate.view": (["input={tmp}/no_poses", "output={tmp}/view.mp4", RUN], "no_poses: input: not found"),
     "pedstate.report": (["{tmp}/no_sweep"], "no_sweep: sweep_dir: no such directory"),
     "pedstate.calibrate": (["ckpt_path={tmp}/missing.ckpt", "output={tmp}/c.ckpt", RUN], "missing.ckpt"),
+    "pedstate.ensemble": (["members=[{tmp}/a.ckpt]", "output={tmp}/e.ckpt", RUN], "members: needs a list of two"),
+    "pedstate.link_quality": (["{tmp}/no_sample", "--annotations", "{tmp}"], "no_sample: sample: no such directory"),
+    "pedstate.motion": (["show", "{tmp}/no_library"], "no_library: motion.npz: no motion library here"),
+    "pedstate.bench": (["--quick", "--out", "{tmp}"], ": --out: is a directory"),
+    "pedstate.pretrained": (["--run", "{tmp}/no_run", "--output", "{tmp}/shipped"], "no_run: --run: no config.yaml"),
 }
 
 
