@@ -16,6 +16,7 @@ import logging
 import os
 import sys
 from contextlib import contextmanager
+from pathlib import Path
 
 from omegaconf import OmegaConf
 
@@ -29,6 +30,7 @@ log = logging.getLogger("pedstate")
 # checkout). A user's own config directory goes before it: --config-dir or hydra.searchpath.
 CONFIG_PATH = str(locations.config_dir())
 EXIT_USER_ERROR = 2
+PACKAGE = Path(__file__).resolve().parent
 
 
 def register_resolvers() -> None:
@@ -70,33 +72,46 @@ def user_errors() -> tuple[type[BaseException], ...]:
 def user_error(err: BaseException) -> BaseException | None:
     """The error to show the user as one line, or None where ``err`` is no mistake of theirs.
 
-    Hydra wraps whatever a config's ``_target_`` raised in an ``InstantiationException``: that is
-    the user's where Hydra itself found the config wrong (no cause, a target it cannot import,
-    arguments the target does not take) or where the target raised a user error, and a bug, shown
-    with its traceback, where the target failed otherwise. A full or failing disk is the user's
-    to fix too, wherever it was met.
+    Hydra wraps whatever a config's ``_target_`` raised in an ``InstantiationException``. It is the
+    user's where Hydra itself found the config wrong (no cause, a target it cannot import), where
+    the target raised a user error, and where a library's target refused the config's values (a
+    ``TypeError`` or ``ValueError`` raised outside pedstate: Lightning's ``trainer.accelerator=nope``,
+    an argument the target does not take); raised by pedstate's own code, those are bugs, shown
+    with their traceback. A full or failing disk is the user's to fix too, wherever it was met.
 
-    >>> from hydra.errors import InstantiationException
-    >>> def wrapped(cause):
+    >>> from hydra.utils import instantiate
+    >>> def cause_of(config):
     ...     try:
-    ...         raise InstantiationException("Error in call to target 'Net'") from cause
-    ...     except InstantiationException as err:
+    ...         instantiate(config)
+    ...     except Exception as err:
     ...         return err
-    >>> str(user_error(wrapped(InputError("config", "model.rnn", "must be 'gru' or 'lstm'"))))
-    "config: model.rnn: must be 'gru' or 'lstm'"
-    >>> user_error(wrapped(ValueError("a bug"))), user_error(ValueError("a bug"))
-    (None, None)
+    >>> str(user_error(cause_of({"_target_": "pedstate.features.FeatureConfig", "groups": ["wings"]})))[:55]
+    'config: features: features.groups: unknown or empty gro'
+    >>> type(user_error(cause_of({"_target_": "fractions.Fraction", "numerator": "x"}))).__name__
+    'InstantiationException'
+    >>> user_error(cause_of({"_target_": "pedstate.online.slots.SlotTable", "max_age": -1})) is None
+    True
     """
     from hydra.errors import InstantiationException
 
     if isinstance(err, InstantiationException):
         cause = err.__cause__
-        if cause is None or isinstance(cause, (ImportError, TypeError)):
+        if cause is None or isinstance(cause, ImportError):
             return err
+        if isinstance(cause, (TypeError, ValueError)) and not isinstance(cause, InputError):
+            return None if raised_in_pedstate(cause) else err
         return user_error(cause)
     if isinstance(err, user_errors()):
         return err
     return disk_error(err)
+
+
+def raised_in_pedstate(err: BaseException) -> bool:
+    """Whether ``err`` was raised by pedstate's own code (the innermost frame of its traceback)."""
+    tb, where = err.__traceback__, None
+    while tb is not None:
+        where, tb = tb.tb_frame.f_code.co_filename, tb.tb_next
+    return where is not None and Path(where).resolve().is_relative_to(PACKAGE)
 
 
 def lightning_exceptions():

@@ -10,14 +10,22 @@ from deep in the code is taken for a bug.
 class InputError(ValueError):
     """A user's input file or config is wrong; the message says where and how to fix it.
 
-    >>> str(InputError("config", "loader.batch_size", "must be a positive integer, got 0", "e.g. 32"))
+    >>> err = InputError("config", "loader.batch_size", "must be a positive integer, got 0", "e.g. 32")
+    >>> str(err)
     'config: loader.batch_size: must be a positive integer, got 0 (fix: e.g. 32)'
+    >>> import pickle
+    >>> str(pickle.loads(pickle.dumps(err))) == str(err)
+    True
     """
 
     def __init__(self, path, entry: str, problem: str, fix: str = ""):
         self.path, self.entry, self.problem, self.fix = str(path), entry, problem, fix
         msg = f"{path}: {entry}: {problem}"
         super().__init__(msg + (f" (fix: {fix})" if fix else ""))
+
+    def __reduce__(self):
+        # whole across processes (Dask workers, the generator's pool): pickle calls cls(*args)
+        return type(self), (self.path, self.entry, self.problem, self.fix)
 
 
 class DiskError(InputError):

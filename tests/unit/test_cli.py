@@ -48,8 +48,30 @@ def test_a_user_error_is_one_line_and_exit_code_2(err, line, capsys):
     assert capsys.readouterr().err.splitlines() == [line]
 
 
-@pytest.mark.parametrize("err", [ValueError("a bug deep in the code"), instantiation_error(ValueError("a bug")),
-                                 KeyError("x"), PermissionError(errno.EACCES, "Permission denied", "/x")])
+def instantiated(config: dict) -> BaseException:
+    from hydra.utils import instantiate
+
+    try:
+        instantiate(config)
+    except Exception as err:
+        return err
+    raise AssertionError(f"{config} was built")
+
+
+def test_a_library_target_refusing_the_configs_values_is_one_line(capsys):
+    # a ValueError that torch or Lightning raises for a setting (trainer.accelerator=nope): the config's
+    with pytest.raises(SystemExit) as stop:
+        failing(instantiated({"_target_": "fractions.Fraction", "numerator": "x"}))([])
+    assert stop.value.code == 2
+    assert capsys.readouterr().err.splitlines() == ["error: Invalid literal for Fraction: 'x'"]
+
+
+@pytest.mark.parametrize("err", [
+    ValueError("a bug deep in the code"),
+    instantiated({"_target_": "pedstate.online.slots.SlotTable", "max_age": -1}),  # pedstate's own ValueError
+    KeyError("x"),
+    PermissionError(errno.EACCES, "Permission denied", "/x"),
+])  # fmt: skip
 def test_any_other_error_keeps_its_traceback(err, capsys):
     with pytest.raises(type(err)):
         failing(err)([])
