@@ -1,22 +1,30 @@
-"""How the generated annotation boxes move, beside a real JAAD tree's: ``--compare`` of
-``python -m pedstate.synthetic``.
+"""How the generated annotation boxes move, beside a real JAAD tree's:
+``python -m pedstate.compare <JAAD> [--generated DIR] [--jaad-split high_visibility]``.
 
 The box track is all a box-only model sees, so these numbers say how close its cues in the
 generated data are to JAAD's: per motion state and box-height band, the mean per-frame change
 of log width and log height, and the box centre's lateral motion and jerk in box heights. Only
 runs of three consecutive frames with one label count.
 
-``python -m pedstate.synthetic --compare ../shared/JAAD`` prints both (JAAD's train and val
-videos only: the test set stays out of every choice made on the generator). It reads both trees
-with the track source of training (``pedstate.data.JaadSource``), which is why it is a command's
-and not the generator's: the data layer builds on the generator, not the other way round.
+``python -m pedstate.compare ../shared/JAAD`` prints both for the default dataset (generated
+or reused in the cache, as ``python -m pedstate.synthetic`` makes it), ``--generated DIR`` for
+another generated tree (the ``dataset:`` that ``python -m pedstate.synthetic`` printed); of JAAD
+only the train and val videos count: the test set stays out of every choice made on the
+generator. It reads both trees with the track source of training (``pedstate.data.JaadSource``),
+which is why it is a command and not part of the generator: the data layer builds on the
+generator, not the other way round.
 """
 
 from __future__ import annotations
 
+import argparse
+import sys
+
 import numpy as np
 
+from pedstate.cli import command
 from pedstate.data.sources import JaadSource
+from pedstate.locations import cache_dir
 from pedstate.tracks.track import Track
 
 HEIGHT_BANDS = ((60, 120), (120, 250), (250, 600))
@@ -77,11 +85,30 @@ def format_comparison(ours: dict, real: dict, names=("generated", "JAAD")) -> st
     return "\n".join(lines)
 
 
-def compare_with_jaad(generated, jaad, split: str, cache_dir) -> str:
+def compare_with_jaad(generated, jaad, split: str, cache) -> str:
     """The box dynamics of every video of the generated tree beside those of the train and val
-    videos of ``split`` of the JAAD tree ``jaad``, as printed by ``--compare``."""
-    ours = JaadSource(str(generated), subsets={"all": ["train", "val", "test"]}, cache_dir=str(cache_dir)).load()["all"]
+    videos of ``split`` of the JAAD tree ``jaad``, as the command prints them."""
+    ours = JaadSource(str(generated), subsets={"all": ["train", "val", "test"]}, cache_dir=str(cache)).load()["all"]
     real = JaadSource(str(jaad), split=split, subsets={"train+val": ["train", "val"]},
-                      cache_dir=str(cache_dir)).load()["train+val"]
+                      cache_dir=str(cache)).load()["train+val"]
     return (f"box dynamics, mean per frame (generated: all {len(ours)} tracks; JAAD {split}: "
             f"{len(real)} train+val tracks)\n{format_comparison(box_dynamics(ours), box_dynamics(real))}")
+
+
+@command("compare", hydra=False)  # a wrong JAAD or generated path: one line, exit code 2
+def main(argv=None) -> int:
+    ap = argparse.ArgumentParser(prog="python -m pedstate.compare", description=__doc__.split("\n\n")[0])
+    ap.add_argument("jaad", help="a JAAD checkout (annotations/, split_ids/)")
+    ap.add_argument("--generated", help="a generated tree (default: the default dataset, generated or reused)")
+    ap.add_argument("--jaad-split", default="high_visibility", help="the split_ids/ of JAAD to read")
+    a = ap.parse_args(argv)
+    if a.generated is None:
+        from pedstate.synthetic import generate
+
+        a.generated = generate(cache_dir() / "synthetic")  # what a default training run uses
+    print(f"generated: {a.generated}\n{compare_with_jaad(a.generated, a.jaad, a.jaad_split, cache_dir())}")
+    return 0
+
+
+if __name__ == "__main__":
+    sys.exit(main())

@@ -3,7 +3,7 @@
 JAAD's boxes were drawn by hand in CVAT's interpolation mode (its XML says so): keyframes set by
 eye and interpolated between, never fitted to the extremities every frame. Two effects of that
 are modelled, both measured on JAAD's `high_visibility` train+val boxes with
-``python -m pedstate.synthetic --compare`` (never on test):
+``python -m pedstate.compare`` (never on test):
 
 - Swinging limbs are followed only partly: each edge is the tight extent averaged over
   ``SMOOTH_FRAMES`` (5 frames, 1/6 s) around the frame. Without it, generated walkers' box width

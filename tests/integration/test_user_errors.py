@@ -23,6 +23,7 @@ MISTAKES = {  # command -> (its arguments with one mistake, what the message mus
     "pedstate.motion": (["show", "{tmp}/no_library"], "no_library: motion.npz: no motion library here"),
     "pedstate.bench": (["--quick", "--out", "{tmp}"], ": --out: is a directory"),
     "pedstate.pretrained": (["--run", "{tmp}/no_run", "--output", "{tmp}/shipped"], "no_run: --run: no config.yaml"),
+    "pedstate.compare": (["{tmp}/no_jaad", "--generated", "{tmp}/no_gen"], "no_gen: annotations/: no annotation"),
 }
 
 

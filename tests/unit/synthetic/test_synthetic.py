@@ -341,15 +341,15 @@ def test_box_dynamics_matches_a_frame_by_frame_reference(case):
 @pytest.mark.slow  # the command, in a subprocess
 def test_cli_compares_box_dynamics_with_a_jaad_tree(tmp_path, small):
     # any JAAD-shaped tree will do; the generated one stands in for a JAAD checkout here
-    proc = subprocess.run([sys.executable, "-m", "pedstate.synthetic", "--num-videos", "6", "--seed", "1",
-                           "--root", str(small.parent), "--compare", str(small), "--jaad-split", "default", "--no-progress"],
+    proc = subprocess.run([sys.executable, "-m", "pedstate.compare", str(small), "--generated", str(small),
+                           "--jaad-split", "default"],
                           cwd=ROOT, capture_output=True, text=True, timeout=300,
                           env={**os.environ, "PEDSTATE_CACHE": str(tmp_path), "PYTHONPATH": str(ROOT)})
     assert proc.returncode == 0, proc.stderr[-2000:]
     table = proc.stdout.split("box dynamics")[1].splitlines()
     ratios = [float(line.split()[-1]) for line in table if line.strip().startswith("|d log w|")]
     assert len(ratios) == 6 and all(np.isfinite(r) and r > 0 for r in ratios)
-    assert f"dataset: {small}" in proc.stdout
+    assert f"generated: {small}" in proc.stdout
 
 
 @pytest.mark.parametrize("k", [1, 2, 5, 6])
