@@ -252,12 +252,13 @@ def command(config_name: str, hydra: bool = True):
         def main(cfg):
             export(cfg.ckpt_path or pretrained_checkpoint(), cfg.output, cfg.opset, cfg.tolerance)
 
-    and an argparse command (``pedstate/report.py``)::
+    and an argparse command (``pedstate/report.py``, in outline)::
 
         @command("report", hydra=False)
         def main(argv=None) -> int:
-            args = parser().parse_args(argv)
-            print(report(args.sweep_dir))
+            ap = argparse.ArgumentParser(prog="python -m pedstate.report")
+            ap.add_argument("sweep_dir")
+            print(report(ap.parse_args(argv).sweep_dir))
             return 0
     """
     if not hydra:
