@@ -19,7 +19,7 @@ from dataclasses import dataclass
 import numpy as np
 import torch
 
-from pedstate.evaluation.labelled import Key
+from pedstate.tracks.labels import Key
 from pedstate.metrics.frame_metrics import array_metrics, confusion_matrix, defined, majority_baseline
 
 

@@ -24,7 +24,7 @@ from pedstate.evaluation.coverage import LabelledFrames
 from pedstate.evaluation.files_report import report
 from pedstate.evaluation.groups import group_rows
 from pedstate.evaluation.joined import probabilities, scored_tracks
-from pedstate.evaluation.labelled import read_labels
+from pedstate.tracks.labels import read_labels
 from pedstate.evaluation.protocol import evaluate_predictions
 from pedstate.evaluation.robustness import perturbation_names, perturbed_scores
 from pedstate.online.hysteresis import Hysteresis, scored_band

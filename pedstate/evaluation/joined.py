@@ -7,7 +7,7 @@ from collections import defaultdict
 
 import numpy as np
 
-from pedstate.evaluation.labelled import Key
+from pedstate.tracks.labels import Key
 from pedstate.metrics.track_metrics import TrackPrediction
 from pedstate.prediction.stream import ClipPrediction
 from pedstate.view.track import TrackView

@@ -14,6 +14,7 @@ from pathlib import Path
 import numpy as np
 import torch
 
+from pedstate.errors import InputError
 from pedstate.evaluation.coverage import LabelledFrames
 from pedstate.evaluation.tensorboard import evaluation_scalars, frame_scalars, log_scalars, summary_writers
 from pedstate.metrics.calibration import expected_calibration_error
@@ -49,7 +50,8 @@ def evaluate_predictions(preds: list[TrackPrediction], majority_class: int = 1, 
     labelled_scores = None if labelled is None else labelled.scores(threshold)
     f = scored_frames(preds)
     if len(f["y"]) == 0:
-        raise ValueError("no scored frame (label walking/standing) in the evaluated tracks")
+        raise InputError("data", "labels", "no scored frame (label walking/standing) in the evaluated tracks",
+                         "evaluate tracks with walking or standing labels")
     metrics = array_metrics(f["p"], f["y"], threshold)
     own = labelled_scores or {
         "metrics": metrics,

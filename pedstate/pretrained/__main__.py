@@ -11,8 +11,10 @@ import argparse
 import sys
 from pathlib import Path
 
-from pedstate.cli import user_facing
+from pedstate.cli import command
+from pedstate.errors import InputError
 from pedstate.locations import PRETRAINED, PRETRAINED_FILES
+from pedstate.rundir import RunDir
 
 
 def seeds(text: str) -> tuple[int, ...]:
@@ -22,6 +24,7 @@ def seeds(text: str) -> tuple[int, ...]:
         raise argparse.ArgumentTypeError(f"seeds are integers separated by commas, e.g. 0,1,2; got {text!r}") from None
 
 
+@command("train", hydra=False)  # its overrides are the training config's
 def main(argv=None) -> int:
     ap = argparse.ArgumentParser(prog="python -m pedstate.pretrained", description=__doc__.splitlines()[0])
     ap.add_argument("--output", type=Path, default=PRETRAINED, help="where the six files go (default: the package)")
@@ -31,10 +34,13 @@ def main(argv=None) -> int:
                          "callbacks=averaged seed=N) to merge instead of training; once per run")
     ap.add_argument("overrides", nargs="*", help="training overrides, e.g. data.num_videos=120")
     args = ap.parse_args(argv)
-    with user_facing("train"):
-        from pedstate.training.shipped import SEEDS, build_shipped
+    for run in args.runs or []:
+        if not RunDir(run).config.is_file():
+            raise InputError(run, "--run", "no config.yaml here: not a pedstate run directory",
+                             "pass a finished run of the recipe, e.g. outputs/train/runs/<run>")
+    from pedstate.training.shipped import SEEDS, build_shipped
 
-        metrics = build_shipped(args.output, args.overrides, args.seeds or SEEDS, args.runs)
+    metrics = build_shipped(args.output, args.overrides, args.seeds or SEEDS, args.runs)
     test = metrics.get("test", {})
     print(f"wrote {', '.join(PRETRAINED_FILES)} to {args.output}; test balanced accuracy {test.get('balanced_accuracy')}")
     return 0

@@ -20,6 +20,20 @@ PARSER_TAG = "pedstate-tracks v2"
 PER_FRAME = ("frames", "boxes", "labels", "occlusion", "ego")
 
 
+def track_name(value: str) -> str:
+    """Track ids as ``predict`` writes them: "1", "1.0" and " 1" are all track "1".
+
+    >>> track_name("1.0"), track_name(" 7 "), track_name("ped_3")
+    ('1', '7', 'ped_3')
+    """
+    value = value.strip()
+    try:
+        number = float(value)
+    except ValueError:
+        return value
+    return str(int(number)) if number.is_integer() else value
+
+
 def guard_keypoints(kp: np.ndarray) -> np.ndarray:
     """(..., 17, 3) keypoints made safe for feature extraction: the input, or a repaired copy.
 

@@ -21,6 +21,7 @@ from pathlib import Path
 
 from omegaconf import OmegaConf
 
+from pedstate.errors import InputError
 from pedstate.locations import PRETRAINED_FILES
 from pedstate.rundir import RunDir, write_json, write_text
 
@@ -53,7 +54,8 @@ def check_one_recipe(runs: list[Path]) -> None:
         other = {k: v for k, v in cfg.items() if k not in PER_RUN}
         if other != first:
             keys = sorted(k for k in first.keys() | other.keys() if first.get(k) != other.get(k))
-            raise ValueError(f"{run}: its config differs from {runs[0]}'s in {keys}: merge runs of one recipe")
+            raise InputError(run / "config.yaml", "--run", f"its config differs from {runs[0]}'s in {keys}",
+                             "merge runs of one recipe")
 
 
 def run_module(module: str, *args: str) -> None:

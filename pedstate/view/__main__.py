@@ -46,7 +46,7 @@ def view(cfg: DictConfig) -> list[Path]:
         probs, walking = stream_clip(estimator(cfg), tracks)
     labels = None
     if cfg.get("labels"):
-        from pedstate.evaluation.labelled import read_labels
+        from pedstate.tracks.labels import read_labels
 
         by_key = read_labels(Path(cfg.labels), cfg.strict, {})
         labels = [np.array([by_key.get((clip, t.track_id, int(f)), -1) for f in t.frames], np.int8) for t in tracks]
@@ -109,7 +109,7 @@ def pick_clip(clips, cfg: DictConfig):
 def from_csv(path: Path, clip: str, tracks, threshold: float) -> tuple[list[np.ndarray], list[np.ndarray]]:
     """p_walking and state per track of ``clip`` from predict's CSV (NaN and standing where a
     frame has no row); a bad row is an error naming its line."""
-    from pedstate.evaluation.labelled import track_name
+    from pedstate.tracks.track import track_name
 
     if not path.is_file():
         raise InputError(path, "predictions", "not found",

@@ -31,18 +31,11 @@ LAYERS = [
     "cli",          # the command-line layer
 ]
 # The commands: each module here, and every module of these packages, may import anything below it.
-COMMANDS = {"train", "evaluate", "calibrate", "ensemble", "predict", "export", "report", "bench", "pretrained"}
+COMMANDS = {"train", "evaluate", "calibrate", "ensemble", "predict", "export", "report", "bench", "pretrained",
+            "link_quality", "compare"}
 # A library package's __main__ (``python -m pedstate.<package>``) stands in its package's layer: it
 # may import its own package, the layers below, and the command-line layer every command shares.
 COMMAND_LINE = "cli"
-# Upward imports that are known and being moved out, each named with its reason. The entry goes
-# with its import; nothing new belongs here (move the code instead).
-KNOWN_UPWARD = {
-    # --compare reads a JAAD tree through data's JaadSource: it belongs to a command, not to the generator
-    "pedstate.synthetic.__main__ -> pedstate.data.sources",
-    # the viewer reads predict's CSV track ids with evaluation's track_name: that belongs below view
-    "pedstate.view.__main__ -> pedstate.evaluation.labelled",
-}
 
 
 def module_name(path: Path) -> str:
@@ -134,7 +127,7 @@ def cycle(edges: dict[str, set[str]]) -> list[str] | None:
 
 
 def test_every_import_runs_down_the_layers():
-    found = upward(graph()) - KNOWN_UPWARD
+    found = upward(graph())
     assert not found, "imports from a lower layer to a higher one:\n" + "\n".join(sorted(found))
 
 

@@ -1,7 +1,7 @@
 """The labels of pose files: a ``clip,track,frame,action`` CSV (action ``walking`` or ``standing``;
 a frame without a row is not scored), as ``python -m pedstate.evaluate input=... labels=...``
 (``files``) and ``python -m pedstate.view labels=...`` read it. Track ids are matched as predict
-writes them (``track_name``).
+writes them (``pedstate.tracks.track.track_name``).
 """
 
 from __future__ import annotations
@@ -12,24 +12,10 @@ from pathlib import Path
 
 from pedstate.errors import InputError
 from pedstate.tracks.detections import MAX_FRAME
-from pedstate.tracks.track import LABELS
+from pedstate.tracks.track import LABELS, track_name
 
 LABEL_COLUMNS = ("clip", "track", "frame", "action")
 Key = tuple[str, str, int]  # clip, track, frame
-
-
-def track_name(value: str) -> str:
-    """Track ids as ``predict`` writes them: "1", "1.0" and " 1" are all track "1".
-
-    >>> track_name("1.0"), track_name(" 7 "), track_name("ped_3")
-    ('1', '7', 'ped_3')
-    """
-    value = value.strip()
-    try:
-        number = float(value)
-    except ValueError:
-        return value
-    return str(int(number)) if number.is_integer() else value
 
 
 def read_labels(path: Path, strict: bool = True, skips: dict | None = None) -> dict[Key, int]:

@@ -6,7 +6,7 @@ from __future__ import annotations
 import pytest
 
 from pedstate.errors import InputError
-from pedstate.evaluation.labelled import read_labels
+from pedstate.tracks.labels import read_labels
 
 EXPECTED = {("clip_a", "1", 5): 1, ("clip_a", "1", 6): 0}
 
