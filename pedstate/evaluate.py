@@ -14,9 +14,6 @@ from pedstate.cli import command
 @command("evaluate")
 def main(cfg) -> float:
     from pedstate.evaluation.run import evaluate_checkpoint
-    from pedstate.prediction.stream import states
-
-    states(cfg)  # threshold and hysteresis checked as predict checks them: a bad one is one line
     return evaluate_checkpoint(cfg)
 
 

@@ -16,6 +16,7 @@ from pathlib import Path
 from omegaconf import OmegaConf
 
 from pedstate.errors import InputError
+from pedstate.overrides import parse
 from pedstate.rundir import RunDir
 from pedstate.training.lifecycle import read_status
 
@@ -45,7 +46,7 @@ class Job:
         return self.status == FINISHED
 
     def settings(self) -> dict[str, str]:
-        return {o.key_or_group: o.get_value_element_as_str() for o in parse_overrides(self.overrides)
+        return {o.key_or_group: o.get_value_element_as_str() for o in parse(self.overrides)
                 if o.value_type is not None}  # a deletion (~key) sets nothing
 
 
@@ -78,7 +79,7 @@ def planned_jobs(sweep_dir: Path) -> list[list[str]] | None:
     args = [f"{k}={v}" for k, v in params.items()] + list(OmegaConf.select(cfg, "hydra.overrides.task") or [])
     # as the grid sweeper expands them: per key its last override, each sweep's values, every combination
     choices = {}
-    for o in parse_overrides(args):
+    for o in parse(args):
         key = o.get_key_element()
         if not o.is_sweep_override():
             choices[key] = [f"{key}={o.get_value_element_as_str()}"]
@@ -87,13 +88,6 @@ def planned_jobs(sweep_dir: Path) -> list[list[str]] | None:
         else:  # a range or interval: no grid of it
             return None
     return [list(job) for job in itertools.product(*choices.values())]
-
-
-def parse_overrides(overrides: list[str]):
-    """Hydra's own reading of command-line overrides (its public parser), one ``Override`` each."""
-    from hydra.core.override_parser.overrides_parser import OverridesParser
-
-    return OverridesParser.create().parse_overrides(list(overrides))
 
 
 def collect(sweep_dir: str | Path, split: str = "test") -> list[Job]:

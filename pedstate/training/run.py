@@ -23,6 +23,7 @@ from pedstate.evaluation.protocol import after_training as evaluate_after_traini
 from pedstate.evaluation.protocol import score_features
 from pedstate.metrics.frame_metrics import defined
 from pedstate.model.checkpoint import load_checkpoint
+from pedstate.overrides import parse
 from pedstate.run_config import trusted_run_config
 from pedstate.rundir import RunDir
 from pedstate.training.checkpoint_io import AtomicCheckpointIO
@@ -88,8 +89,9 @@ def resumed(cfg: DictConfig, overrides: list[str]) -> DictConfig:
     if not last.is_file():
         raise InputError(run, "resume", "no checkpoints/last.ckpt: the run stopped before its first checkpoint",
                          "start it again without resume")
-    extra = [o.lstrip("+") for o in overrides if not o.startswith(("resume=", "hydra."))]
-    groups = [o for o in extra if "." not in o.split("=", 1)[0]]
+    given = [o for o in parse(overrides) if o.key_or_group != "resume" and not o.key_or_group.startswith("hydra.")]
+    extra = [o.input_line.lstrip("+") for o in given]
+    groups = [o.input_line.lstrip("+") for o in given if "." not in o.key_or_group]
     if groups:
         raise InputError(run, "resume", f"cannot change config groups or top-level keys of a run: {groups}",
                          "resume with plain key=value overrides only, e.g. trainer.max_epochs=100")
@@ -97,7 +99,7 @@ def resumed(cfg: DictConfig, overrides: list[str]) -> DictConfig:
     # those the command line itself sets (key._target_=...).
     # Moved or copied from elsewhere, it writes into its directory here and this machine's cache.
     here = {"paths.output_dir": cfg.paths.output_dir, "paths.cache_dir": cfg.paths.cache_dir}
-    base = trusted_run_config(saved, vouched=frozenset(o.split("=", 1)[0] for o in extra), here=here,
+    base = trusted_run_config(saved, vouched=frozenset(o.key_or_group for o in given), here=here,
                               fix="a run directory's config.yaml may only build pedstate's own objects; if you trust "
                               "this run, vouch for that key on the command line (+<key>=<its value>), or start a "
                               "new run")

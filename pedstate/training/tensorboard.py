@@ -34,6 +34,7 @@ from lightning.pytorch.loggers import TensorBoardLogger as LightningTensorBoardL
 from omegaconf import DictConfig, ListConfig, OmegaConf
 
 from pedstate.evaluation.tensorboard import summary_writers
+from pedstate.overrides import keys
 
 # The one-point results' group: after train/ and val/ in TensorBoard's order (digits and "/"
 # first, then by character), so the curves open on top.
@@ -142,7 +143,7 @@ def overridden(key: str, overrides) -> bool:
     >>> overridden("model.rnn", ["model.dropout=0.2", "seed=1"])
     False
     """
-    names = [o.lstrip("+~").split("=", 1)[0] for o in overrides]
+    names = keys(overrides)
     return any(key == n or key.startswith(n + ".") for n in names)
 
 

@@ -13,7 +13,7 @@ import pytest
 PACKAGE = Path(__file__).resolve().parents[2] / "pedstate"
 # Bottom to top. One entry per layer; a name is a top-level module or package of pedstate.
 LAYERS = [
-    "errors", "atomic", "rundir", "locations", "run_config", "progress", "cache",  # shared by every stage
+    "errors", "atomic", "rundir", "locations", "run_config", "overrides", "progress", "cache",  # shared by every stage
     "tracks",       # source files -> tracks
     "motion",       # real motion: BVH -> labelled COCO-17 3D joints, the shipped library
     "synthetic",    # the embedded default, written as real source files

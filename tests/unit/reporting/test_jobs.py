@@ -5,14 +5,15 @@ from __future__ import annotations
 import pytest
 from omegaconf import OmegaConf
 
-from pedstate.reporting.jobs import Job, parse_overrides, planned_jobs
+from pedstate.overrides import parse
+from pedstate.reporting.jobs import Job, planned_jobs
 
 
 def grid_reference(args: list[str]) -> list[list[str]]:
     """The grid sweeper's own expansion (a Hydra internal, used here only to check against)."""
     from hydra._internal.core_plugins.basic_sweeper import BasicSweeper
 
-    return [job for batch in BasicSweeper.split_arguments(parse_overrides(args), None) for job in batch]
+    return [job for batch in BasicSweeper.split_arguments(parse(args), None) for job in batch]
 
 
 @pytest.mark.parametrize("params, task", [
