@@ -27,7 +27,6 @@ from __future__ import annotations
 
 import json
 import shutil
-from dataclasses import dataclass
 from pathlib import Path
 
 from pedstate.atomic import replacing
@@ -60,51 +59,20 @@ def read_json(path: Path) -> dict | None:
     return json.loads(path.read_text()) if path.is_file() else None
 
 
-@dataclass(frozen=True)
 class RunDir:
-    """The files of one run directory (see the module)."""
-
-    path: Path
+    """The files of one run directory (see the module), as paths."""
 
     def __init__(self, path):
-        object.__setattr__(self, "path", Path(path))
+        self.path = Path(path)
+        self.config, self.metrics, self.status = self.path / CONFIG, self.path / METRICS, self.path / STATUS
+        self.checkpoints, self.diverged_checkpoints = self.path / CHECKPOINTS, self.path / DIVERGED
+        self.last_checkpoint = self.checkpoints / LAST
+        self.predictions, self.plots = self.path / PREDICTIONS, self.path / PLOTS
 
     @classmethod
     def of_checkpoint(cls, checkpoint) -> RunDir:
         """The run a checkpoint belongs to: ``<run>/checkpoints/<name>.ckpt`` -> ``<run>``."""
         return cls(Path(checkpoint).resolve().parent.parent)
-
-    @property
-    def config(self) -> Path:
-        return self.path / CONFIG
-
-    @property
-    def metrics(self) -> Path:
-        return self.path / METRICS
-
-    @property
-    def status(self) -> Path:
-        return self.path / STATUS
-
-    @property
-    def checkpoints(self) -> Path:
-        return self.path / CHECKPOINTS
-
-    @property
-    def diverged_checkpoints(self) -> Path:
-        return self.path / DIVERGED
-
-    @property
-    def last_checkpoint(self) -> Path:
-        return self.checkpoints / LAST
-
-    @property
-    def predictions(self) -> Path:
-        return self.path / PREDICTIONS
-
-    @property
-    def plots(self) -> Path:
-        return self.path / PLOTS
 
     def best_checkpoints(self) -> list[Path]:
         """``checkpoints/best-*.ckpt``, by name (the epoch is in it)."""
@@ -119,6 +87,15 @@ class RunDir:
 
     def write_status(self, status: dict) -> None:
         write_json(self.status, status, "status", "free space on the run directory's disk")
+
+    def read_config(self, own_path_as: str | None = None):
+        """config.yaml as data (a DictConfig; nothing in it is built or run: ``run_config`` vets a
+        config before its targets are built). ``own_path_as``: the run's own path written so
+        (e.g. "<run>"), so that runs written in different places compare equal."""
+        from omegaconf import OmegaConf
+
+        text = self.config.read_text()
+        return OmegaConf.create(text.replace(str(self.path), own_path_as) if own_path_as else text)
 
     def read_metrics(self) -> dict | None:
         return read_json(self.metrics)

@@ -25,9 +25,9 @@ from pedstate.rundir import PLOTS, RunDir
 
 def data_name(sweep_dir: Path, jobs: list[Job]) -> str:
     for job in jobs:
-        cfg = RunDir(sweep_dir / job.name).config
-        if cfg.is_file():
-            return str(OmegaConf.select(OmegaConf.load(cfg), "data._target_", default="?")).rsplit(".", 1)[-1]
+        run = RunDir(sweep_dir / job.name)
+        if run.config.is_file():
+            return str(OmegaConf.select(run.read_config(), "data._target_", default="?")).rsplit(".", 1)[-1]
     return "?"
 
 

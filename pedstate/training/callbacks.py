@@ -12,6 +12,8 @@ from lightning.pytorch.callbacks import EMAWeightAveraging, ModelCheckpoint
 from lightning.pytorch.trainer.states import TrainerFn
 from lightning.pytorch.utilities.exceptions import SIGTERMException
 
+from pedstate.rundir import LAST
+
 log = logging.getLogger(__name__)
 
 
@@ -28,7 +30,7 @@ class CheckpointOnInterrupt(L.Callback):
     def on_exception(self, trainer: L.Trainer, pl_module: L.LightningModule, exception: BaseException) -> None:
         if not isinstance(exception, (SIGTERMException, KeyboardInterrupt)) or not trainer.training:
             return
-        path = self.dirpath / "last.ckpt"
+        path = self.dirpath / LAST
         trainer.save_checkpoint(path)
         run_dir = self.dirpath.parent
         log.warning("interrupted at epoch %d step %d; saved %s. Resume with: python -m pedstate.train resume=%s",

@@ -47,14 +47,14 @@ def train_runs(tmp: Path, overrides: list[str], seeds: tuple[int, ...]) -> list[
 def check_one_recipe(runs: list[Path]) -> None:
     """Runs to merge must differ only by seed (and where they were written)."""
     # each run's own directory named alike, so that the paths under it compare equal
-    configs = [OmegaConf.to_container(OmegaConf.create(RunDir(r).config.read_text().replace(str(r), "<run>")))
+    configs = [OmegaConf.to_container(RunDir(r).read_config(own_path_as="<run>"))
                for r in runs]
     first = {k: v for k, v in configs[0].items() if k not in PER_RUN}
     for run, cfg in zip(runs[1:], configs[1:]):
         other = {k: v for k, v in cfg.items() if k not in PER_RUN}
         if other != first:
             keys = sorted(k for k in first.keys() | other.keys() if first.get(k) != other.get(k))
-            raise InputError(run / "config.yaml", "--run", f"its config differs from {runs[0]}'s in {keys}",
+            raise InputError(RunDir(run).config, "--run", f"its config differs from {runs[0]}'s in {keys}",
                              "merge runs of one recipe")
 
 
@@ -128,6 +128,6 @@ def member_record(run: Path, best: Path) -> dict:
     m = RunDir(run).read_metrics()
     if m is None:
         raise RuntimeError(f"{run}: the training run wrote no metrics.json (it did not finish)")
-    return {"seed": OmegaConf.load(RunDir(run).config).get("seed"), "checkpoint": best.name,
+    return {"seed": RunDir(run).read_config().get("seed"), "checkpoint": best.name,
             "best_epoch": m.get("best_epoch"), "best_val": m.get("best_val"),
             "test": {k: m.get("test", {}).get(k) for k in ("balanced_accuracy", "macro_f1", "loss")}}
