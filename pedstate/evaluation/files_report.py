@@ -9,6 +9,7 @@ from pathlib import Path
 
 from pedstate.evaluation.groups import group_table
 from pedstate.evaluation.protocol import write_plots
+from pedstate.metrics.format import format_metric
 from pedstate.metrics.track_metrics import TrackPrediction
 from pedstate.rundir import write_text
 from pedstate.view.worst import evaluation_worst
@@ -16,19 +17,18 @@ from pedstate.view.worst import evaluation_worst
 log = logging.getLogger(__name__)
 
 
-def _fmt(d: dict, key: str) -> str:
-    return f"{d[key]:.3f}" if key in d else "n/a"
-
 
 def log_result(result: dict, group_by: str | None) -> None:
     """The metrics, by position in the track and by clip group, as log lines."""
     m, c, base = result["metrics"], result["coverage"], result["majority_baseline"]
     log.info("%d labelled frames, %d predicted (%d without a prediction, counted wrong): balanced accuracy %s "
              "(majority baseline, %s: %s), walking recall %s, standing recall %s, AUROC %s", c["labelled"],
-             c["predicted"], c["missing"], _fmt(m, "balanced_accuracy"), result["majority_class"],
-             _fmt(base, "balanced_accuracy"), _fmt(m, "walking_recall"), _fmt(m, "standing_recall"), _fmt(m, "auroc"))
+             c["predicted"], c["missing"], format_metric(m, "balanced_accuracy"), result["majority_class"],
+             format_metric(base, "balanced_accuracy"), format_metric(m, "walking_recall"),
+             format_metric(m, "standing_recall"), format_metric(m, "auroc"))
     log.info("by position in the track (frames since its first): %s", "; ".join(
-        f"{name}: walking recall {_fmt(row, 'walking_recall')}, standing recall {_fmt(row, 'standing_recall')}"
+        f"{name}: walking recall {format_metric(row, 'walking_recall')}, "
+        f"standing recall {format_metric(row, 'standing_recall')}"
         for name, row in result["track_start"].items()))
     groups = result.get("groups", {}).get("rows")
     if groups:

@@ -13,6 +13,7 @@ from omegaconf import DictConfig, OmegaConf
 from pedstate.data.sources import check_poses_for
 from pedstate.errors import InputError
 from pedstate.evaluation.protocol import evaluate
+from pedstate.metrics.format import NOT_AVAILABLE, format_metric
 from pedstate.model.checkpoint import load_checkpoint
 from pedstate.online.hysteresis import scored_band
 from pedstate.prediction.batch import predict_tracks
@@ -91,12 +92,14 @@ def evaluate_source(cfg: DictConfig) -> float:
     m, base, lat = result["metrics"], result["majority_baseline"], result["transition_latency_frames"]
     log.info("%s: %d tracks, %d frames scored; balanced accuracy %s (majority baseline %.3f), accuracy %.3f, "
              "walking recall %s, AUROC %s, ECE %.3f, transition latency median %s frames", cfg.subset, result["tracks"],
-             int(m["frames"]), _fmt(m, "balanced_accuracy"), base["balanced_accuracy"], m["accuracy"],
-             _fmt(m, "walking_recall"), _fmt(m, "auroc"), result["ece"], lat.get("median", "n/a"))
+             int(m["frames"]), format_metric(m, "balanced_accuracy"), base["balanced_accuracy"], m["accuracy"],
+             format_metric(m, "walking_recall"), format_metric(m, "auroc"), result["ece"],
+             lat.get("median", NOT_AVAILABLE))
     if hysteresis is not None:
         h = result["hysteresis"]
         log.info("with hysteresis (enter %.2f, leave %.2f): balanced accuracy %s, state changes per 100 frames "
-                 "%.2f (without: %.2f; truth %.2f)", h["enter"], h["leave"], _fmt(h["metrics"], "balanced_accuracy"),
+                 "%.2f (without: %.2f; truth %.2f)", h["enter"], h["leave"],
+                 format_metric(h["metrics"], "balanced_accuracy"),
                  h["flicker"]["predicted_per_100"], result["flicker"]["predicted_per_100"],
                  h["flicker"]["truth_per_100"])
     if m.get("undefined"):
@@ -131,6 +134,3 @@ def track_views(tracks, preds, threshold: float) -> dict:
                                         pr.p_walking >= threshold, t.labels))
     return views
 
-
-def _fmt(m: dict, key: str) -> str:
-    return f"{m[key]:.3f}" if key in m else "n/a"
