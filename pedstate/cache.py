@@ -7,7 +7,7 @@ JSON-ready description (``content_key``); an edited file or a new producer makes
 ``ArrayCache`` keeps uncompressed ``.npz`` archives of plain arrays (``allow_pickle=False``:
 loading a cache never runs code); a half-written or corrupt entry fails its zip CRC or key
 check and is rebuilt. Writes go to a temporary name that ``os.replace`` puts in place
-(``publish`` for a directory). The parsed-tracks cache (``pedstate.tracks.jaad``) and the
+(``pedstate.atomic.publish_dir`` for a directory). The parsed-tracks cache (``pedstate.tracks.jaad``) and the
 memory-mapped features (``pedstate.sequences.on_disk``) are built on these.
 
 Example:
@@ -29,7 +29,7 @@ from pathlib import Path
 
 import numpy as np
 
-from pedstate.atomic import publish_dir, replacing
+from pedstate.atomic import replacing
 
 log = logging.getLogger(__name__)
 
@@ -49,12 +49,6 @@ def file_key(paths, tag: str, **options) -> str:
 def content_key(description: dict, length: int = 16) -> str:
     """Hash of a JSON-ready description of what an entry derives from."""
     return hashlib.sha256(json.dumps(description, sort_keys=True).encode()).hexdigest()[:length]
-
-
-def publish(tmp: Path, entry: Path, check: str) -> None:
-    """Move a finished temporary directory into place as ``entry``; where another process (a DDP
-    rank) got there first, theirs is kept (``check``: a file that every whole entry holds)."""
-    publish_dir(tmp, entry, lambda d: (d / check).is_file())
 
 
 class ArrayCache:

@@ -18,9 +18,10 @@ from pathlib import Path
 
 from omegaconf import OmegaConf
 
+from pedstate.atomic import replacing
 from pedstate.reporting.aggregate import METRICS, TABLE_III, Row, ablation_order, baseline, fmt, group_rows, is_ablation
 from pedstate.reporting.jobs import SCORED, Job, collect
-from pedstate.rundir import PLOTS, RunDir
+from pedstate.rundir import PLOTS, RunDir, write_text
 
 
 def data_name(sweep_dir: Path, jobs: list[Job]) -> str:
@@ -111,7 +112,7 @@ def job_figures(sweep_dir: Path, jobs: list[Job]) -> list[str]:
 
 def write_csv(path: Path, rows: list[Row]) -> None:
     keys = list(dict.fromkeys(k for r in rows for k in r.settings))
-    with path.open("w", newline="") as f:
+    with replacing(path, key="report") as (tmp,), tmp.open("w", newline="") as f:
         w = csv.writer(f)
         w.writerow(["configuration", *keys, "finished", "failed",
                     *(f"{m}_{s}" for m, _ in METRICS for s in ("mean", "std"))])
@@ -181,7 +182,7 @@ def report(sweep_dir: str | Path, plots: bool = True, split: str | None = None) 
     rows, shared = group_rows(jobs)
     pngs = bar_charts(sweep_dir, jobs, rows, split) if plots else []
     md = markdown(sweep_dir, jobs, rows, shared, pngs, split)
-    (sweep_dir / f"{file_name(split)}.md").write_text(md)
+    write_text(sweep_dir / f"{file_name(split)}.md", md, "report")
     write_csv(sweep_dir / f"{file_name(split)}.csv", rows)
     print(f"written: {sweep_dir / file_name(split)}.md, .csv", file=sys.stderr)
     return md

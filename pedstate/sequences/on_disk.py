@@ -41,7 +41,8 @@ from pathlib import Path
 
 import numpy as np
 
-from pedstate.cache import content_key, publish
+from pedstate.atomic import publish_dir
+from pedstate.cache import content_key
 from pedstate.features import FeatureConfig
 from pedstate.sequences.windows import TrackFeatures
 
@@ -102,7 +103,7 @@ def write(entry: Path, tracks: dict[str, list[TrackFeatures]], about: dict) -> N
             sizes[subset] = {"tracks": len(items), "frames": int(sum(lengths)),
                              "groups": list(items[0].features) if items else [], "flip": flipped}
         (tmp / "meta.json").write_text(json.dumps({**about, "version": VERSION, "subsets": sizes}, indent=1))
-        publish(tmp, entry, check="meta.json")
+        publish_dir(tmp, entry, lambda d: (d / "meta.json").is_file())
     finally:
         shutil.rmtree(tmp, ignore_errors=True)
 
