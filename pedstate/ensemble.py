@@ -27,10 +27,7 @@ def main(cfg) -> None:
     if isinstance(members, str) or not isinstance(members, ListConfig) or len(members) < 2:
         raise InputError("command line", "members", f"needs a list of two or more checkpoints, got {members!r}",
                          "pass 'members=[<run 1>/checkpoints/<best>.ckpt,<run 2>/checkpoints/<best>.ckpt]'")
-    try:
-        hp = merge_checkpoints(list(members), cfg.output)
-    except ValueError as err:
-        raise InputError("command line", "members", str(err), "merge runs of one recipe that differ by seed") from None
+    hp = merge_checkpoints(list(members), cfg.output)
     log.info("wrote %s: %d members, GRU width %d (%s)", cfg.output, len(members), hp["net"]["hidden_size"],
              ", ".join(f"T={m['temperature']:.3f}" for m in hp["ensemble"]))
 

@@ -27,6 +27,7 @@ from pathlib import Path
 
 import torch
 
+from pedstate.errors import InputError
 from pedstate.model.net import MotionStateNet
 
 
@@ -82,12 +83,16 @@ def merge_checkpoints(paths: list, output, labels: list[str] | None = None) -> d
     from pedstate.model.checkpoint import load_checkpoint
 
     if not paths:
-        raise ValueError("ensemble.members is empty: name two or more checkpoints of one recipe")
+        raise InputError("command line", "members", "empty", "name two or more checkpoints of one recipe")
     members = [load_checkpoint(p) for p in paths]
     nets = [net for net, _, _ in members]
-    for p, (_, features, _) in zip(paths[1:], members[1:]):
+    one_recipe = "merge runs of one recipe that differ by seed"
+    for p, (net, features, _) in zip(paths[1:], members[1:]):
         if features != members[0][1]:
-            raise ValueError(f"{p}: features {features} differ from {paths[0]}'s {members[0][1]}")
+            raise InputError(p, "members", f"features {features} differ from {paths[0]}'s {members[0][1]}", one_recipe)
+        if asdict(net.config) != asdict(nets[0].config):
+            raise InputError(p, "members", f"network configured {asdict(net.config)}, {paths[0]}'s "
+                             f"{asdict(nets[0].config)}", one_recipe)
     net = merge(nets)
     hp = dict(members[0][2])
     hp["net"] = net.hparams()

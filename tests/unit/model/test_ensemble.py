@@ -51,3 +51,21 @@ def test_members_of_different_recipes_are_refused():
         merge([a, b])
     with pytest.raises(ValueError, match="at least one"):
         merge([])
+
+
+def test_checkpoints_of_different_recipes_are_an_error_naming_the_file(tmp_path):
+    from pedstate.errors import InputError
+    from pedstate.features import FeatureConfig
+    from pedstate.features.groups import group_dims
+    from pedstate.model.ensemble import merge_checkpoints
+
+    features = FeatureConfig(groups=["position", "angle"])
+    paths = []
+    for name, hidden in (("a", 8), ("b", 16)):
+        net = MotionStateNet(group_dims(features), hidden_size=hidden)
+        paths.append(tmp_path / f"{name}.ckpt")
+        torch.save({"state_dict": {"net." + k: v for k, v in net.state_dict().items()},
+                    "hyper_parameters": {"net": net.hparams(), "features": features.__dict__}}, paths[-1])
+    with pytest.raises(InputError, match=r"b\.ckpt: members: network configured .*hidden_size"):
+        merge_checkpoints(paths, tmp_path / "merged.ckpt")
+    assert not (tmp_path / "merged.ckpt").exists()
