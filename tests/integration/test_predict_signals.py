@@ -31,8 +31,11 @@ def test_a_signal_mid_predict_is_one_line_and_leaves_no_tmp(many_clips, tmp_path
     out.write_text("earlier output\n")
     args = [sys.executable, "-m", "pedstate.predict", f"input={many_clips}", f"output={out}", "backend=numpy",
             f"hydra.run.dir={tmp_path / 'run'}"]
+    # Ctrl-C's default action in the child: a shell's background job (nohup ... &) ignores SIGINT,
+    # and the child would inherit that
     proc = subprocess.Popen(args, cwd=ROOT, env=cli_env(tmp_path / "cache"), stdout=subprocess.PIPE,
-                            stderr=subprocess.PIPE, text=True)
+                            stderr=subprocess.PIPE, text=True,
+                            preexec_fn=lambda: signal.signal(signal.SIGINT, signal.default_int_handler))
     deadline = time.time() + 120
     while not list(tmp_path.glob(".preds.csv.*.tmp")) and proc.poll() is None and time.time() < deadline:
         time.sleep(0.01)
