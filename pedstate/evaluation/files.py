@@ -29,7 +29,8 @@ from pedstate.evaluation.protocol import evaluate_predictions
 from pedstate.evaluation.robustness import perturbation_names, perturbed_scores
 from pedstate.online.hysteresis import Hysteresis, scored_band
 from pedstate.prediction.settings import PredictSettings
-from pedstate.prediction.stream import find_clips, predict_clips, write_predictions
+from pedstate.prediction.inputs import find_clips
+from pedstate.prediction.stream import predict_clips, write_predictions
 from pedstate.rundir import RunDir
 
 log = logging.getLogger(__name__)

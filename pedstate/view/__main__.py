@@ -27,7 +27,8 @@ log = logging.getLogger("pedstate.view")  # not "__main__" when run with -m
 
 def view(cfg: DictConfig) -> list[Path]:
     """Write ``cfg.output`` and ``cfg.sheet`` for the clip ``cfg.clip`` of ``cfg.input``; returns the paths."""
-    from pedstate.prediction.stream import estimator, find_clips, read_clip, stream_clip
+    from pedstate.prediction.inputs import find_clips
+    from pedstate.prediction.stream import estimator, read_clip, stream_clip
     from pedstate.tracks.linking import check_linking
     from pedstate.view import video as vio
     from pedstate.view.clip import write_clip

@@ -8,7 +8,8 @@ import logging
 import pytest
 
 from pedstate.errors import InputError
-from pedstate.prediction.stream import find_clips, predict_files
+from pedstate.prediction.inputs import find_clips
+from pedstate.prediction.stream import predict_files
 from pedstate.tracks.linking import check_linking, link_detections
 from tests.helpers.files import config, people, person, write_alphapose, write_frame
 
