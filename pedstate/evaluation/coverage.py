@@ -19,8 +19,8 @@ from dataclasses import dataclass
 import numpy as np
 import torch
 
-from pedstate.tracks.labels import Key
 from pedstate.metrics.frame_metrics import array_metrics, confusion_matrix, defined, majority_baseline
+from pedstate.tracks.labels import Key
 
 
 def scored_against(p: np.ndarray, y: np.ndarray, have: np.ndarray, threshold: float) -> dict:

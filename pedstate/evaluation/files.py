@@ -1,7 +1,7 @@
 """Evaluation on any labelled pose files:
 ``python -m pedstate.evaluate ckpt_path=... input=<pose files> labels=<CSV> [group_by=<regex>]``.
 
-One way through: the config read once (``FilesJob``); the labels (``labelled``) and the clips;
+One way through: the config read once (``FilesJob``); the labels (``tracks.labels``) and the clips;
 the clips predicted by predict's own function (``prediction.stream.predict_clips``: the same
 causal predictions, written to ``predictions.csv`` in predict's format); the protocol on them,
 counting the labelled frames without a prediction as wrong (``coverage``); per clip group
@@ -24,14 +24,14 @@ from pedstate.evaluation.coverage import LabelledFrames
 from pedstate.evaluation.files_report import report
 from pedstate.evaluation.groups import group_rows
 from pedstate.evaluation.joined import probabilities, scored_tracks
-from pedstate.tracks.labels import read_labels
 from pedstate.evaluation.protocol import evaluate_predictions
 from pedstate.evaluation.robustness import perturbation_names, perturbed_scores
 from pedstate.online.hysteresis import Hysteresis, scored_band
-from pedstate.prediction.settings import PredictSettings
 from pedstate.prediction.inputs import find_clips
+from pedstate.prediction.settings import PredictSettings
 from pedstate.prediction.stream import predict_clips, write_predictions
 from pedstate.rundir import RunDir
+from pedstate.tracks.labels import read_labels
 
 log = logging.getLogger(__name__)
 WORST_KEYS = ("worst_clips", "worst_clips_video", "plots", "threshold", "image_width")

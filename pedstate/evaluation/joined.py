@@ -7,9 +7,9 @@ from collections import defaultdict
 
 import numpy as np
 
-from pedstate.tracks.labels import Key
 from pedstate.metrics.track_metrics import TrackPrediction
 from pedstate.prediction.stream import ClipPrediction
+from pedstate.tracks.labels import Key
 from pedstate.view.track import TrackView
 
 

@@ -15,8 +15,8 @@ from omegaconf import OmegaConf
 from pedstate.errors import InputError
 from pedstate.evaluation.files import evaluate_files
 from pedstate.evaluation.robustness import perturber
-from pedstate.prediction.settings import PredictSettings
 from pedstate.prediction.inputs import find_clips
+from pedstate.prediction.settings import PredictSettings
 from pedstate.prediction.stream import predict_clips
 from pedstate.tracks.perturb import PERTURBATIONS
 from tests.helpers.checkpoints import CONFIGS, save_checkpoint

@@ -8,8 +8,8 @@ from collections import Counter
 import numpy as np
 import pytest
 
-from pedstate.tracks.detections import Detection
 from pedstate.link_quality import compare, main, score_linking
+from pedstate.tracks.detections import Detection
 from pedstate.tracks.greedy_linking import link_greedy
 from pedstate.tracks.linking import link_detections, oks
 from tests.helpers.tracks import SHARED, make_track
