@@ -1,7 +1,8 @@
 """Where pedstate finds its configs, sweeps and shipped model, and where it keeps its caches.
 
-Light on purpose (standard library and platformdirs only): the compiled kernels ask it for their
-cache before numba is imported, and every entry point imports it.
+Light on purpose (standard library, platformdirs, and pedstate's own errors and file names):
+the compiled kernels ask it for their cache before numba is imported, and every entry point
+imports it.
 
 - Configs and sweeps: ``pedstate/conf`` and ``pedstate/sweeps`` inside an installed wheel; in a
   source checkout (editable install, or ``PYTHONPATH``) the ``conf/`` and ``sweeps/`` at the top

@@ -16,7 +16,8 @@ from __future__ import annotations
 import re
 from collections import defaultdict
 
-from pedstate.evaluation.coverage import Key, LabelledFrames
+from pedstate.evaluation.coverage import LabelledFrames
+from pedstate.tracks.labels import Key
 
 NO_GROUP = "(no match)"
 OVERALL = "overall"  # the robustness report's row of all labelled frames

@@ -22,10 +22,9 @@ from pathlib import Path
 
 from pedstate.atomic import disk_error
 from pedstate.errors import DivergedError, InputError, describe  # describe: status.json's error
-from pedstate.rundir import STATUS, RunDir
+from pedstate.rundir import RunDir
 
 log = logging.getLogger(__name__)
-STATUS_FILE = STATUS  # the name, as pedstate.rundir gives it
 
 
 # A mean cross-entropy above this (nats per frame: P(true class) < e^-1000 on average) is

@@ -21,6 +21,7 @@ from pedstate.evaluation.calibrate import calibrate_checkpoint
 from pedstate.evaluation.calibrate import describe as describe_calibration
 from pedstate.evaluation.protocol import after_training as evaluate_after_training
 from pedstate.evaluation.protocol import score_features
+from pedstate.evaluation.tensorboard import summary_writers
 from pedstate.metrics.frame_metrics import defined
 from pedstate.model.checkpoint import load_checkpoint
 from pedstate.overrides import parse
@@ -30,7 +31,7 @@ from pedstate.training.checkpoint_io import AtomicCheckpointIO
 from pedstate.training.lifecycle import DIVERGED_LOSS, recorded
 from pedstate.training.module import MotionStateModule
 from pedstate.training.summary import run_summary
-from pedstate.training.tensorboard import end_session, results_tag, session_name, start_session, writers
+from pedstate.training.tensorboard import end_session, results_tag, session_name, start_session
 
 log = logging.getLogger(__name__)
 # Noise that says nothing about the run: a deprecation inside Lightning, and small epochs.
@@ -186,8 +187,9 @@ def train(cfg: DictConfig, overrides: list[str] = ()) -> float | None:
         metrics["test"] = defined(module.last_metrics["test"] | stage_loss(trainer, "test"))
         metrics["majority_baseline"] = defined(module.test_baseline)
         if trainer.is_global_zero:  # extra test metrics + plots, also to TensorBoard (pedstate.evaluation)
-            evaluation = evaluate_after_training(module.net, dm, out, writers(loggers), trainer.global_step,
-                                                 plots=cfg.get("plots", True), prefix=results_tag("test"))
+            evaluation = evaluate_after_training(module.net, dm, out, summary_writers(loggers),
+                                                 trainer.global_step, plots=cfg.get("plots", True),
+                                                 prefix=results_tag("test"))
             # its frame metrics are "test" and "majority_baseline" above (the same whole tracks)
             metrics["evaluation"] = {k: v for k, v in evaluation.items() if k not in ("metrics", "majority_baseline")}
     if trainer.is_global_zero:

@@ -47,8 +47,7 @@ def train_runs(tmp: Path, overrides: list[str], seeds: tuple[int, ...]) -> list[
 def check_one_recipe(runs: list[Path]) -> None:
     """Runs to merge must differ only by seed (and where they were written)."""
     # each run's own directory named alike, so that the paths under it compare equal
-    configs = [OmegaConf.to_container(RunDir(r).read_config(own_path_as="<run>"))
-               for r in runs]
+    configs = [OmegaConf.to_container(RunDir(r).read_config(own_path_as="<run>")) for r in runs]
     first = {k: v for k, v in configs[0].items() if k not in PER_RUN}
     for run, cfg in zip(runs[1:], configs[1:]):
         other = {k: v for k, v in cfg.items() if k not in PER_RUN}

@@ -130,29 +130,25 @@ def session_name(run_dir: str | Path) -> str:
     return f"{run_dir.parent.name}/{run_dir.name}" if run_dir.name.isdigit() else run_dir.name
 
 
-# The SummaryWriters of a run's loggers: the evaluation's factory, under the name training.run uses.
-writers = summary_writers
+def overridden(key: str, names) -> bool:
+    """Whether one of ``names``, the keys the command line's overrides set (``overrides.keys``),
+    sets ``key`` (``a.b=1`` sets a.b; a group choice such as ``features=no_angle`` sets every key
+    under features).
 
-
-def overridden(key: str, overrides) -> bool:
-    """Whether a command-line override set ``key`` (``a.b=1`` sets a.b; a group choice such as
-    ``features=no_angle`` sets every key under features).
-
-    >>> overridden("model.dropout", ["model.dropout=0.2"]), overridden("features.groups", ["features=box"])
+    >>> overridden("model.dropout", keys(["model.dropout=0.2"])), overridden("features.groups", keys(["features=box"]))
     (True, True)
-    >>> overridden("model.rnn", ["model.dropout=0.2", "seed=1"])
+    >>> overridden("model.rnn", keys(["model.dropout=0.2", "seed=1"]))
     False
     """
-    names = keys(overrides)
     return any(key == n or key.startswith(n + ".") for n in names)
 
 
-def column_order(key: str, overrides) -> int:
-    """Where a key's HPARAMS column goes: the overrides, the keys they set, the seed, the model's
-    and optimizer's keys, then the rest (in config order: the sort is stable)."""
+def column_order(key: str, names) -> int:
+    """Where a key's HPARAMS column goes: the overrides, the keys they set (``names``), the seed,
+    the model's and optimizer's keys, then the rest (in config order: the sort is stable)."""
     if key == "overrides":
         return 0
-    if overridden(key, overrides):
+    if overridden(key, names):
         return 1
     return 2 + next((i for i, p in enumerate(FIRST) if key == p or (p.endswith(".") and key.startswith(p))), len(FIRST))
 
@@ -165,9 +161,10 @@ def start_session(loggers, cfg: DictConfig, overrides=(), name: str | None = Non
     HPARAMS tab shows first. Returns the hyperparameters."""
     from pedstate.training.hparams import add_summary, experiment_summary, session_start_summary
 
+    names = keys(overrides)  # parsed once: Hydra's parser takes ~2 ms a call, and there are ~150 keys
     params = flat_config(cfg) | {"overrides": " ".join(overrides) or "(none)"}
-    params = dict(sorted(params.items(), key=lambda kv: column_order(kv[0], overrides)))
-    experiment = experiment_summary(params, [k for k in params if k == "overrides" or overridden(k, overrides)],
+    params = dict(sorted(params.items(), key=lambda kv: column_order(kv[0], names)))
+    experiment = experiment_summary(params, [k for k in params if k == "overrides" or overridden(k, names)],
                                     metrics={results_tag(m): m for m in SESSION_METRICS})
     for lg in loggers:
         if isinstance(lg, LightningTensorBoardLogger):

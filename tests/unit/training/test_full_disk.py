@@ -14,8 +14,9 @@ import torch
 
 from pedstate.cli import user_facing
 from pedstate.errors import DiskError
+from pedstate.rundir import STATUS
 from pedstate.training.checkpoint_io import AtomicCheckpointIO
-from pedstate.training.lifecycle import STATUS_FILE, recorded, write_status
+from pedstate.training.lifecycle import recorded, write_status
 
 
 class Cfg:
@@ -74,9 +75,9 @@ def test_a_run_that_meets_a_full_disk_records_disk_full(tmp_path):
     with pytest.raises(DiskError) as err:
         task(Cfg(tmp_path))
     assert "resume=" in err.value.fix
-    status = json.loads((tmp_path / STATUS_FILE).read_text())
+    status = json.loads((tmp_path / STATUS).read_text())
     assert status["status"] == "failed" and "disk full" in status["error"]
-    assert sorted(p.name for p in tmp_path.iterdir()) == [STATUS_FILE]
+    assert sorted(p.name for p in tmp_path.iterdir()) == [STATUS]
 
 
 def test_status_json_stays_whole_and_leaves_no_tmp_on_a_full_disk(tmp_path, monkeypatch):
@@ -91,8 +92,8 @@ def test_status_json_stays_whole_and_leaves_no_tmp_on_a_full_disk(tmp_path, monk
     with pytest.raises(DiskError):
         write_status(tmp_path, status="failed", error="x")
     monkeypatch.undo()
-    assert [p.name for p in tmp_path.iterdir()] == [STATUS_FILE]
-    assert json.loads((tmp_path / STATUS_FILE).read_text())["status"] == "running"
+    assert [p.name for p in tmp_path.iterdir()] == [STATUS]
+    assert json.loads((tmp_path / STATUS).read_text())["status"] == "running"
 
 
 def test_a_run_whose_status_cannot_be_written_still_reports_its_own_error(tmp_path, monkeypatch):
