@@ -90,9 +90,9 @@ def evaluate_source(cfg: DictConfig) -> float:
                "data": OmegaConf.to_container(data, resolve=True), "features": asdict(features), **result}
     run.write_metrics(metrics)  # whole or absent, never half a file
     m, base, lat = result["metrics"], result["majority_baseline"], result["transition_latency_frames"]
-    log.info("%s: %d tracks, %d frames scored; balanced accuracy %s (majority baseline %.3f), accuracy %.3f, "
+    log.info("%s: %d tracks, %d frames scored; balanced accuracy %s (majority baseline %s), accuracy %.3f, "
              "walking recall %s, AUROC %s, ECE %.3f, transition latency median %s frames", cfg.subset, result["tracks"],
-             int(m["frames"]), format_metric(m, "balanced_accuracy"), base["balanced_accuracy"], m["accuracy"],
+             int(m["frames"]), format_metric(m, "balanced_accuracy"), format_metric(base, "balanced_accuracy"), m["accuracy"],
              format_metric(m, "walking_recall"), format_metric(m, "auroc"), result["ece"],
              lat.get("median", NOT_AVAILABLE))
     if hysteresis is not None:

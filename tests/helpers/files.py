@@ -66,9 +66,9 @@ def alphapose_entry(frame=3, **kw):
             "box": [95, 195, 30, 180], "idx": [4], **kw}
 
 
-def box(frame, x=100, action="walking", occlusion="none", w=40, h=100):
-    return (f'<box frame="{frame}" keyframe="1" occluded="0" outside="0" xtl="{x}" ytl="200" xbr="{x + w}" '
-            f'ybr="{200 + h}"><attribute name="id">0_1_{frame // 1000}b</attribute>'
+def box(frame, x=100, action="walking", occlusion="none", w=40, h=100, y=200):
+    return (f'<box frame="{frame}" keyframe="1" occluded="0" outside="0" xtl="{x}" ytl="{y}" xbr="{x + w}" '
+            f'ybr="{y + h}"><attribute name="id">0_1_{frame // 1000}b</attribute>'
             f'<attribute name="action">{action}</attribute><attribute name="occlusion">{occlusion}</attribute></box>')
 
 

@@ -90,3 +90,27 @@ def test_calibrate_cli_refits_a_checkpoint_on_its_runs_validation_frames(trained
     assert drift["fitted_on"] == "val+drifted" and drift["frames"] == 2 * cal["frames"]
     assert drift["temperature"] != pytest.approx(cal["temperature"], rel=1e-3)
     assert drift["test"]["frames"] == cal["test"]["frames"] and drift["nll_after"] <= drift["nll_before"] + 1e-9
+
+
+def test_evaluate_cli_scores_a_subset_with_one_class(trained, tmp_path):
+    """Frames of walkers only (as the OpenPose sample's annotated pedestrians): the scores that
+    need both classes are listed as undefined, the log says "n/a", and the run completes."""
+    from tests.helpers.files import box, write_alphapose, write_tree
+    from tests.helpers.tracks import make_track
+
+    walker = make_track(40, walking=True, seed=1)
+    boxes = "".join(box(int(f), x=b[0], y=b[1], w=b[2] - b[0], h=b[3] - b[1]) for f, b in zip(walker.frames, walker.boxes))
+    root = write_tree(tmp_path / "J", videos=("video_0001",), boxes=boxes,
+                      splits={"default": {"train": [], "val": [], "test": ["video_0001"]}})
+    (tmp_path / "poses").mkdir()
+    write_alphapose(tmp_path / "poses" / "video_0001.json", {0: walker}, with_ids=False)
+    run = json.loads((trained / "run" / "metrics.json").read_text())
+    proc = run_cli("pedstate.evaluate", f"ckpt_path={run['best_checkpoint']}", "data=jaad", f"data.root={root}",
+                   f"data.poses={tmp_path / 'poses'}", "data.require_pose=true", f"hydra.run.dir={tmp_path}/ev",
+                   cache=trained / "cache")
+    ev = json.loads((tmp_path / "ev" / "metrics.json").read_text())
+    assert ev["metrics"]["frames"] == 40 and ev["metrics"]["walking_fraction"] == 1.0
+    assert {"balanced_accuracy", "auroc"} <= set(ev["metrics"]["undefined"])
+    assert "balanced_accuracy" not in ev["metrics"] and "balanced_accuracy" not in ev["majority_baseline"]
+    log = proc.stderr + proc.stdout
+    assert "balanced accuracy n/a (majority baseline n/a)" in log and "only one class" in log
