@@ -13,6 +13,11 @@ least ``min_iou``. Then, per annotated pedestrian that some detection matched:
   (as CLEAR-MOT counts them).
 ``mixed`` counts linked tracks matched to more than one pedestrian (a track that jumped).
 
+``--labels OUT.csv`` also writes, for the assignment linking, the JAAD action of every linked
+frame matched to a pedestrian annotated with one (``clip,track,frame,action``, tracks named as
+``predict`` names them with the same linking settings): ``evaluate input=SAMPLE labels=OUT.csv``
+then scores predict's own tracks on the annotated frames only, track starts included.
+
 Example, with the OpenPose sample and a JAAD checkout beside this one::
 
     python -m pedstate.link_quality ../shared/JAAD_openpose_sample --annotations ../shared/JAAD/annotations
@@ -32,14 +37,17 @@ from pedstate.cli import command
 from pedstate.errors import InputError
 from pedstate.tracks.jaad import parse_xml
 from pedstate.tracks.matching import iou
-from pedstate.tracks.track import Track
+from pedstate.rundir import write_text
+from pedstate.tracks.track import LABELS, Track
 
 PEDESTRIAN_LABELS = ("pedestrian", "ped")  # "people" marks groups, not one person
 
 
-def annotated_boxes(xml_path: Path, first: int, last: int) -> dict[str, dict[int, np.ndarray]]:
+def annotated_boxes(xml_path: Path, first: int, last: int,
+                    actions: dict | None = None) -> dict[str, dict[int, np.ndarray]]:
     """{pedestrian id: {frame: xyxy box}} of a JAAD annotation file, frames ``first..last``, visible
-    in the image (``outside`` 0; occluded pedestrians included)."""
+    in the image (``outside`` 0; occluded pedestrians included). ``actions``, where given, gets
+    {(pedestrian id, frame): "walking" | "standing"} for the boxes annotated with an action."""
     if not xml_path.is_file():
         raise InputError(xml_path, "annotations", "not found", "pass --annotations <JAAD>/annotations")
     out: dict[str, dict[int, np.ndarray]] = {}
@@ -51,6 +59,29 @@ def annotated_boxes(xml_path: Path, first: int, last: int) -> dict[str, dict[int
             if first <= frame <= last and box.get("outside") == "0":
                 pid = box.findtext("attribute[@name='id']")
                 out.setdefault(pid, {})[frame] = np.array([float(box.get(k)) for k in ("xtl", "ytl", "xbr", "ybr")])
+                action = box.findtext("attribute[@name='action']")
+                if actions is not None and action in LABELS:
+                    actions[pid, frame] = action
+    return out
+
+
+def matches(tracks: list[Track], annotated: dict[str, dict[int, np.ndarray]],
+            min_iou: float = 0.3) -> list[tuple[int, str, str]]:
+    """(frame, linked track id, pedestrian id) of each detection matched, frame by frame and one
+    to one, to an annotated box (``linear_sum_assignment`` on IoU, at least ``min_iou``)."""
+    dets = defaultdict(list)  # frame -> [(track id, box)]
+    for t in tracks:
+        for f, b in zip(t.frames.tolist(), t.boxes):
+            dets[f].append((t.track_id, b))
+    out = []
+    for frame, here in dets.items():
+        peds = [(pid, boxes[frame]) for pid, boxes in annotated.items() if frame in boxes]
+        if not peds:
+            continue
+        overlap = iou(np.stack([b for _, b in here]).astype(np.float64), np.stack([b for _, b in peds]))
+        for r, c in zip(*linear_sum_assignment(overlap, maximize=True)):
+            if overlap[r, c] >= min_iou:
+                out.append((frame, here[r][0], peds[c][0]))
     return out
 
 
@@ -66,21 +97,10 @@ def score_linking(tracks: list[Track], annotated: dict[str, dict[int, np.ndarray
         >>> s["fragments_per_pedestrian"], s["identity_switches"], s["mixed_tracks"]
         (2.0, 1, 0)
     """
-    dets = defaultdict(list)  # frame -> [(track id, box)]
-    for t in tracks:
-        for f, b in zip(t.frames.tolist(), t.boxes):
-            dets[f].append((t.track_id, b))
     matched = defaultdict(list)  # pedestrian -> [(frame, track id)]
-    n_matched = 0
-    for frame, here in dets.items():
-        peds = [(pid, boxes[frame]) for pid, boxes in annotated.items() if frame in boxes]
-        if not peds:
-            continue
-        overlap = iou(np.stack([b for _, b in here]).astype(np.float64), np.stack([b for _, b in peds]))
-        for r, c in zip(*linear_sum_assignment(overlap, maximize=True)):
-            if overlap[r, c] >= min_iou:
-                matched[peds[c][0]].append((frame, here[r][0]))
-                n_matched += 1
+    found = matches(tracks, annotated, min_iou)
+    for frame, tid, pid in found:
+        matched[pid].append((frame, tid))
     fragments, switches, peds_of_track = [], 0, defaultdict(set)
     for pid, pairs in matched.items():
         ids = [tid for _, tid in sorted(pairs)]
@@ -88,18 +108,21 @@ def score_linking(tracks: list[Track], annotated: dict[str, dict[int, np.ndarray
         switches += sum(a != b for a, b in zip(ids, ids[1:]))
         for tid in ids:
             peds_of_track[tid].add(pid)
-    n_dets = sum(len(v) for v in dets.values())
     return {"linked_tracks": len(tracks), "annotated_pedestrians": len(annotated),
-            "matched_pedestrians": len(matched), "detections": n_dets, "matched_detections": n_matched,
+            "matched_pedestrians": len(matched), "detections": sum(len(t.frames) for t in tracks),
+            "matched_detections": len(found),
             "fragments_per_pedestrian": float(np.mean(fragments)) if fragments else float("nan"),
             "fragments": int(sum(fragments)), "identity_switches": int(switches),
             "mixed_tracks": sum(len(p) > 1 for p in peds_of_track.values()),
             "unmatched_tracks": len(tracks) - len(peds_of_track)}
 
 
-def compare(sample: Path, annotations: Path, min_iou: float = 0.3, **linking) -> list[dict]:
+def compare(sample: Path, annotations: Path, min_iou: float = 0.3, labels: list | None = None,
+            **linking) -> list[dict]:
     """One row per video of ``sample`` and linker (greedy before, assignment after, with
-    ``linking`` keyword arguments of ``link_detections``), then totals."""
+    ``linking`` keyword arguments of ``link_detections``), then totals. ``labels``, where given,
+    gets a (video, track, frame, action) row per assignment-linked frame matched to an annotated
+    action."""
     from functools import partial
 
     from pedstate.tracks.greedy_linking import link_greedy
@@ -116,8 +139,12 @@ def compare(sample: Path, annotations: Path, min_iou: float = 0.3, **linking) ->
         for video in videos:
             detections = read_openpose(video, {})
             frames = [d.frame for d in detections]
-            annotated = annotated_boxes(Path(annotations) / f"{video.name}.xml", min(frames), max(frames))
+            actions: dict = {}
+            annotated = annotated_boxes(Path(annotations) / f"{video.name}.xml", min(frames), max(frames), actions)
             tracks = link(detections, video=video.name)
+            if labels is not None and linker == "assignment":
+                labels += sorted((video.name, tid, frame, actions[pid, frame])
+                                 for frame, tid, pid in matches(tracks, annotated, min_iou) if (pid, frame) in actions)
             rows.append({"linker": linker, "video": video.name, "frames": f"{min(frames)}-{max(frames)}",
                          **score_linking(tracks, annotated, min_iou)})
         mine = [r for r in rows if r["linker"] == linker]
@@ -151,9 +178,19 @@ def main(argv=None) -> int:
     ap.add_argument("--max-gap", type=int, default=12, help="link_detections: frames a track may go undetected")
     ap.add_argument("--min-similarity", type=float, default=0.3, help="link_detections: similarity a pair needs")
     ap.add_argument("--iou-weight", type=float, default=0.5, help="link_detections: weight of IoU against OKS")
+    ap.add_argument("--labels", type=Path, help="also write the annotated actions of the linked frames as a "
+                    "clip,track,frame,action CSV, for evaluate input=<sample> labels=<this file>")
     args = ap.parse_args(argv)
     linking = {"max_gap": args.max_gap, "min_similarity": args.min_similarity, "iou_weight": args.iou_weight}
-    print(markdown(compare(Path(args.sample), Path(args.annotations), args.min_iou, **linking)))
+    if args.labels is not None and Path(args.sample).resolve() in args.labels.resolve().parents:
+        raise InputError(args.labels, "--labels", "is inside the sample, whose files it could replace",
+                         "pass --labels <a .csv path outside the sample directory>")
+    labels = [] if args.labels is not None else None
+    print(markdown(compare(Path(args.sample), Path(args.annotations), args.min_iou, labels, **linking)))
+    if labels is not None:
+        rows = [",".join(map(str, row)) for row in sorted(labels, key=lambda r: (r[0], int(r[1]), r[2]))]
+        write_text(args.labels, "\n".join(["clip,track,frame,action", *rows]) + "\n", key="--labels")
+        print(f"wrote {len(rows)} labelled frames of {len({r[:2] for r in labels})} linked tracks to {args.labels}")
     return 0
 
 

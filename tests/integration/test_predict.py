@@ -120,6 +120,22 @@ def test_real_openpose_sample(ckpt, tmp_path):
     assert all(0.0 <= float(r["p_walking"]) <= 1.0 for r in rows)
 
 
+def test_link_quality_labels_name_predicts_own_rows_on_the_real_sample(ckpt, tmp_path, capsys):
+    from pedstate.link_quality import main as link_quality
+
+    sample, annotations = SHARED / "JAAD_openpose_sample", SHARED / "JAAD" / "annotations"
+    if not (sample.is_dir() and annotations.is_dir()):
+        pytest.skip("../shared/JAAD_openpose_sample or ../shared/JAAD is not present")
+    predict_files(config(ckpt, sample, tmp_path / "preds.csv"))
+    assert link_quality([str(sample), "--annotations", str(annotations), "--labels", str(tmp_path / "l.csv")]) == 0
+    predicted = {(r["clip"], r["track"], r["frame"]) for r in read_csv(tmp_path / "preds.csv")[1]}
+    header, labels = read_csv(tmp_path / "l.csv")
+    assert header == ["clip", "track", "frame", "action"] and len(labels) > 100
+    assert {(r["clip"], r["track"], r["frame"]) for r in labels} <= predicted  # predict's tracks, by name
+    assert {r["action"] for r in labels} == {"walking"}  # the sample's annotated pedestrians walk
+    assert len({(r["clip"], r["track"]) for r in labels}) < len({k[:2] for k in predicted})  # not every track
+
+
 def test_missing_input_is_named(ckpt, tmp_path):
     proc = run_cli("pedstate.predict", f"ckpt_path={ckpt}", f"input={tmp_path / 'nope.json'}",
                    f"output={tmp_path / 'p.csv'}", f"hydra.run.dir={tmp_path / 'run'}", cache=tmp_path, check=False)

@@ -36,3 +36,40 @@ def test_a_malformed_annotation_file_is_one_line_naming_it(tmp_path, capsys):
     err = capsys.readouterr().err
     assert stop.value.code == 2 and err.startswith(f"error: {tmp_path / 'ann' / 'video_0001.xml'}: line 1") \
         and "malformed XML" in err and len(err.splitlines()) == 1
+
+
+def test_labels_are_the_annotated_actions_of_predicts_own_tracks(tmp_path, capsys):
+    from omegaconf import OmegaConf
+
+    from pedstate.prediction.stream import clip_tracks
+    from pedstate.tracks.openpose import read_openpose
+    from tests.helpers.files import person, write_frame
+
+    video = tmp_path / "sample" / "video_0001"
+    video.parent.mkdir()
+    for f in range(6):  # a walker annotated with its action, and a pedestrian annotated without one
+        write_frame(video, f, [person(x=100.0 + 4 * f), person(x=600.0)])
+    detections = read_openpose(video)
+    xml = {"pedestrian": "", "ped": ""}
+    for d in detections:
+        label, action = ("pedestrian", "<attribute name='action'>walking</attribute>") if d.box[0] < 400 else ("ped", "")
+        x0, y0, x1, y1 = d.box
+        xml[label] += (f'<box frame="{d.frame}" outside="0" occluded="0" xtl="{x0}" ytl="{y0}" xbr="{x1}" ybr="{y1}">'
+                       f"<attribute name='id'>0_1_{label}</attribute>{action}</box>")
+    (tmp_path / "ann").mkdir()
+    (tmp_path / "ann" / "video_0001.xml").write_text(
+        "<annotations>" + "".join(f'<track label="{k}">{v}</track>' for k, v in xml.items()) + "</annotations>")
+    assert main([str(tmp_path / "sample"), "--annotations", str(tmp_path / "ann"),
+                 "--labels", str(tmp_path / "labels.csv")]) == 0
+    linking = OmegaConf.create({"max_gap": 12, "min_similarity": 0.3, "min_length": 1})  # predict's defaults
+    walker = next(t for t in clip_tracks(detections, "video_0001", linking)[0] if t.boxes[0, 0] < 400)
+    assert (tmp_path / "labels.csv").read_text().splitlines() == [
+        "clip,track,frame,action", *(f"video_0001,{walker.track_id},{f},walking" for f in range(6))]
+    assert "wrote 6 labelled frames of 1 linked tracks" in capsys.readouterr().out
+
+
+def test_labels_inside_the_sample_are_refused(tmp_path, capsys):
+    (tmp_path / "sample" / "video_0001").mkdir(parents=True)
+    with pytest.raises(SystemExit) as stop:
+        main([str(tmp_path / "sample"), "--annotations", str(tmp_path), "--labels", str(tmp_path / "sample" / "l.csv")])
+    assert stop.value.code == 2 and "--labels: is inside the sample" in capsys.readouterr().err
