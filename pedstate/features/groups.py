@@ -25,9 +25,20 @@ from pedstate.features.scale import DIM as SCALE_DIM
 from pedstate.features.scale import scale_features
 from pedstate.tracks.track import Track
 
-GROUPS = ("position", "distance", "angle", "angle_dynamic", "box", "scale")
+GROUPS = ("position", "distance", "angle", "angle_dynamic", "box", "scale", "relative")
 PAPER_GROUPS = GROUPS[:4]  # the paper's four: the default
-POSE_GROUPS = (*PAPER_GROUPS, "scale")  # the groups that read keypoints
+POSE_GROUPS = (*PAPER_GROUPS, "scale", "relative")  # the groups that read keypoints
+ALPHA = 1.0 / 30  # the running pose's weight per frame: about a second's memory at 30 fps
+
+
+def running_deviation(x: np.ndarray) -> np.ndarray:
+    """(T, d) -> x minus its causal exponential running mean (the first frame: itself)."""
+    from scipy.signal import lfilter
+
+    if not len(x):
+        return x
+    m = lfilter([ALPHA], [1.0, -(1.0 - ALPHA)], x, axis=0, zi=((1.0 - ALPHA) * x[:1]))[0]
+    return (x - m).astype(np.float32)
 
 
 @dataclass
@@ -68,7 +79,7 @@ class FeatureConfig:
 
 def group_dims(cfg: FeatureConfig) -> dict[str, int]:
     dims = {"position": 20, "distance": 24 if cfg.dynamic else 12, "angle": 32,
-            "angle_dynamic": 16, "box": BOX_DIM, "scale": SCALE_DIM}
+            "angle_dynamic": 16, "box": BOX_DIM, "scale": SCALE_DIM, "relative": 20}
     return {g: dims[g] for g in cfg.groups}
 
 
@@ -102,6 +113,8 @@ def extract_many(tracks: list[Track], cfg: FeatureConfig, block: int = 4096) -> 
             if "scale" in cfg.groups:
                 valid = (t.keypoints[..., 2] >= cfg.conf_threshold) & t.pose_mask[:, None]
                 feats["scale"] = scale_features(t.keypoints, valid)
+            if "relative" in cfg.groups:
+                feats["relative"] = running_deviation(feats["_position"])
             out.append({g: feats[g] for g in cfg.groups})
     return out
 
@@ -126,6 +139,8 @@ def _pose_groups(kp: np.ndarray, pose_mask: np.ndarray, first: np.ndarray, cfg: 
     H = pose.pose_height_rows(y, v)
     if "position" in cfg.groups:
         out["position"] = pose.position_rows(x, y, v, H)
+    if "relative" in cfg.groups:
+        out["_position"] = pose.position_rows(x, y, v, H)
     if "distance" in cfg.groups:
         d, ok = pose.distance_rows(x, y, v, H)
         if cfg.dynamic:

@@ -49,6 +49,7 @@ class FeatureStream:
         # The box group reads image position (distance to the frame's sides): the camera's width.
         self.box = BoxStream(capacity, image_width=image_width) if "box" in self.groups else None
         self.scale = ScaleStream(capacity) if "scale" in self.groups else None
+        self.ema = np.zeros((0, 20), np.float64)
         self.capacity = 0
         self.prev = {k: np.zeros((0, d), np.float32) for k, d in (("dist", 12), ("ang", 16))}
         self.prev_ok = {k: np.zeros((0, d), bool) for k, d in (("dist", 12), ("ang", 16))}
@@ -73,6 +74,7 @@ class FeatureStream:
         grow = lambda a: np.concatenate([a, np.zeros((n - len(a), a.shape[1]), a.dtype)])  # noqa: E731
         self.prev = {k: grow(a) for k, a in self.prev.items()}
         self.prev_ok = {k: grow(a) for k, a in self.prev_ok.items()}
+        self.ema = grow(self.ema)
         if self.jit:
             self.prev_jit = np.concatenate([self.prev_jit, np.full((n - len(self.prev_jit), pose_kernel.NPREV), np.nan)])
             self.out_t = np.zeros((len(self.out_t), n), np.float32)
@@ -96,6 +98,13 @@ class FeatureStream:
             H = pose.pose_height_rows(y, v)
             if "position" in self.dims:
                 rows["position"] = pose.position_rows(x, y, v, H)
+            if "relative" in self.dims:
+                from pedstate.features.groups import ALPHA
+
+                pos = pose.position_rows(x, y, v, H).T.astype(np.float64)  # (N, 20)
+                m = np.where(new[:, None], pos, self.ema[slots] + ALPHA * (pos - self.ema[slots]))
+                self.ema[slots] = m
+                rows["relative"] = (pos - m).T.astype(np.float32)
             if "distance" in self.dims:
                 d, ok = pose.distance_rows(x, y, v, H)
                 rows["distance"] = np.concatenate([d, self._diff("dist", d, ok, new, slots)]) if self.dyn_dist else d
