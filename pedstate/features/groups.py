@@ -25,9 +25,9 @@ from pedstate.features.scale import DIM as SCALE_DIM
 from pedstate.features.scale import scale_features
 from pedstate.tracks.track import Track
 
-GROUPS = ("position", "distance", "angle", "angle_dynamic", "box", "scale", "relative")
+GROUPS = ("position", "distance", "angle", "angle_dynamic", "box", "scale", "relative", "relative_distance")
 PAPER_GROUPS = GROUPS[:4]  # the paper's four: the default
-POSE_GROUPS = (*PAPER_GROUPS, "scale", "relative")  # the groups that read keypoints
+POSE_GROUPS = (*PAPER_GROUPS, "scale", "relative", "relative_distance")  # the groups that read keypoints
 ALPHA = 1.0 / 30  # the running pose's weight per frame: about a second's memory at 30 fps
 
 
@@ -79,7 +79,7 @@ class FeatureConfig:
 
 def group_dims(cfg: FeatureConfig) -> dict[str, int]:
     dims = {"position": 20, "distance": 24 if cfg.dynamic else 12, "angle": 32,
-            "angle_dynamic": 16, "box": BOX_DIM, "scale": SCALE_DIM, "relative": 20}
+            "angle_dynamic": 16, "box": BOX_DIM, "scale": SCALE_DIM, "relative": 20, "relative_distance": 12}
     return {g: dims[g] for g in cfg.groups}
 
 
@@ -115,6 +115,8 @@ def extract_many(tracks: list[Track], cfg: FeatureConfig, block: int = 4096) -> 
                 feats["scale"] = scale_features(t.keypoints, valid)
             if "relative" in cfg.groups:
                 feats["relative"] = running_deviation(feats["_position"])
+            if "relative_distance" in cfg.groups:
+                feats["relative_distance"] = running_deviation(feats["_distance"])
             out.append({g: feats[g] for g in cfg.groups})
     return out
 
@@ -141,6 +143,8 @@ def _pose_groups(kp: np.ndarray, pose_mask: np.ndarray, first: np.ndarray, cfg: 
         out["position"] = pose.position_rows(x, y, v, H)
     if "relative" in cfg.groups:
         out["_position"] = pose.position_rows(x, y, v, H)
+    if "relative_distance" in cfg.groups:
+        out["_distance"] = pose.distance_rows(x, y, v, H)[0]
     if "distance" in cfg.groups:
         d, ok = pose.distance_rows(x, y, v, H)
         if cfg.dynamic:

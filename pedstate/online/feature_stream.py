@@ -50,6 +50,7 @@ class FeatureStream:
         self.box = BoxStream(capacity, image_width=image_width) if "box" in self.groups else None
         self.scale = ScaleStream(capacity) if "scale" in self.groups else None
         self.ema = np.zeros((0, 20), np.float64)
+        self.ema_d = np.zeros((0, 12), np.float64)
         self.capacity = 0
         self.prev = {k: np.zeros((0, d), np.float32) for k, d in (("dist", 12), ("ang", 16))}
         self.prev_ok = {k: np.zeros((0, d), bool) for k, d in (("dist", 12), ("ang", 16))}
@@ -75,6 +76,7 @@ class FeatureStream:
         self.prev = {k: grow(a) for k, a in self.prev.items()}
         self.prev_ok = {k: grow(a) for k, a in self.prev_ok.items()}
         self.ema = grow(self.ema)
+        self.ema_d = grow(self.ema_d)
         if self.jit:
             self.prev_jit = np.concatenate([self.prev_jit, np.full((n - len(self.prev_jit), pose_kernel.NPREV), np.nan)])
             self.out_t = np.zeros((len(self.out_t), n), np.float32)
@@ -105,6 +107,13 @@ class FeatureStream:
                 m = np.where(new[:, None], pos, self.ema[slots] + ALPHA * (pos - self.ema[slots]))
                 self.ema[slots] = m
                 rows["relative"] = (pos - m).T.astype(np.float32)
+            if "relative_distance" in self.dims:
+                from pedstate.features.groups import ALPHA
+
+                dd = pose.distance_rows(x, y, v, H)[0].T.astype(np.float64)  # (N, 12)
+                m = np.where(new[:, None], dd, self.ema_d[slots] + ALPHA * (dd - self.ema_d[slots]))
+                self.ema_d[slots] = m
+                rows["relative_distance"] = (dd - m).T.astype(np.float32)
             if "distance" in self.dims:
                 d, ok = pose.distance_rows(x, y, v, H)
                 rows["distance"] = np.concatenate([d, self._diff("dist", d, ok, new, slots)]) if self.dyn_dist else d
