@@ -5,8 +5,9 @@ Static features are frame-local, so the joint-major functions of ``features.pose
 previous observation of each track: its 12 distance features and 16 raw angles with their
 validity, kept per slot here; the difference is what ``pose.time_diff`` computes at one step
 (x_t - x_{t-1}, angles wrapped by ``pose.wrap``, 0 unless both ends are valid), written out for
-one step because time_diff's general machinery costs more than the arithmetic here. The
-parity tests hold the two to each other. Box features come from ``BoxStream``.
+one step because time_diff's general machinery costs more than the arithmetic here. The relative
+groups keep each slot's running mean of their values (``ema``). The parity tests hold the two to
+each other. Box features come from ``BoxStream``.
 
 ``jit=True`` (the fast backend, numba) computes the pose groups in one compiled pass over the N
 rows (``pose_kernel.step``) instead of ~100 NumPy calls, into a reused buffer.
@@ -18,7 +19,7 @@ import numpy as np
 
 from pedstate.features import FeatureConfig, pose
 from pedstate.features.box import BoxStream
-from pedstate.features.groups import POSE_GROUPS, group_dims
+from pedstate.features.groups import ALPHA, POSE_GROUPS, group_dims
 from pedstate.features.scale import ScaleStream
 from pedstate.online import kernels, pose_kernel
 
@@ -49,8 +50,7 @@ class FeatureStream:
         # The box group reads image position (distance to the frame's sides): the camera's width.
         self.box = BoxStream(capacity, image_width=image_width) if "box" in self.groups else None
         self.scale = ScaleStream(capacity) if "scale" in self.groups else None
-        self.ema = np.zeros((0, 20), np.float64)
-        self.ema_d = np.zeros((0, 12), np.float64)
+        self.ema = np.zeros((0, pose_kernel.NEMA), np.float64)  # the relative groups' running means, per slot
         self.capacity = 0
         self.prev = {k: np.zeros((0, d), np.float32) for k, d in (("dist", 12), ("ang", 16))}
         self.prev_ok = {k: np.zeros((0, d), bool) for k, d in (("dist", 12), ("ang", 16))}
@@ -60,7 +60,7 @@ class FeatureStream:
             starts = {g: int(e - d) for (g, d), e in zip(self.dims.items(), ends)}
             self.cols = np.array([starts.get("position", -1), starts.get("distance", -1), self.dyn_dist,
                                   starts.get("angle", -1), starts.get("angle_dynamic", -1), starts.get("box", -1),
-                                  ends[-1]], np.int64)
+                                  ends[-1], starts.get("relative", -1), starts.get("relative_distance", -1)], np.int64)
             self.out_t = np.zeros((int(ends[-1]), 0), np.float32)  # the kernel's output, transposed
             self.scale_rows = slice(starts.get("scale", 0), starts.get("scale", 0) + self.dims.get("scale", 0))
         self.resize(capacity)
@@ -76,7 +76,6 @@ class FeatureStream:
         self.prev = {k: grow(a) for k, a in self.prev.items()}
         self.prev_ok = {k: grow(a) for k, a in self.prev_ok.items()}
         self.ema = grow(self.ema)
-        self.ema_d = grow(self.ema_d)
         if self.jit:
             self.prev_jit = np.concatenate([self.prev_jit, np.full((n - len(self.prev_jit), pose_kernel.NPREV), np.nan)])
             self.out_t = np.zeros((len(self.out_t), n), np.float32)
@@ -101,19 +100,10 @@ class FeatureStream:
             if "position" in self.dims:
                 rows["position"] = pose.position_rows(x, y, v, H)
             if "relative" in self.dims:
-                from pedstate.features.groups import ALPHA
-
-                pos = pose.position_rows(x, y, v, H).T.astype(np.float64)  # (N, 20)
-                m = np.where(new[:, None], pos, self.ema[slots] + ALPHA * (pos - self.ema[slots]))
-                self.ema[slots] = m
-                rows["relative"] = (pos - m).T.astype(np.float32)
+                rows["relative"] = self._deviation(pose.position_rows(x, y, v, H), slice(0, 20), new, slots)
             if "relative_distance" in self.dims:
-                from pedstate.features.groups import ALPHA
-
-                dd = pose.distance_rows(x, y, v, H)[0].T.astype(np.float64)  # (N, 12)
-                m = np.where(new[:, None], dd, self.ema_d[slots] + ALPHA * (dd - self.ema_d[slots]))
-                self.ema_d[slots] = m
-                rows["relative_distance"] = (dd - m).T.astype(np.float32)
+                rows["relative_distance"] = self._deviation(pose.distance_rows(x, y, v, H)[0], slice(20, 32), new,
+                                                            slots)
             if "distance" in self.dims:
                 d, ok = pose.distance_rows(x, y, v, H)
                 rows["distance"] = np.concatenate([d, self._diff("dist", d, ok, new, slots)]) if self.dyn_dist else d
@@ -141,8 +131,17 @@ class FeatureStream:
 
     def _kernel(self, kp, box, slots, new) -> None:
         # N <= capacity and slots < capacity (the estimator's slots): the kernel does not check bounds.
-        pose_kernel.step(kp, box, slots, new, np.float32(self.cfg.conf_threshold), self.prev_jit, self.cols,
-                         self.out_t)
+        pose_kernel.step(kp, box, slots, new, np.float32(self.cfg.conf_threshold), self.prev_jit, self.ema,
+                         self.cols, self.out_t)
+
+    def _deviation(self, x, cols, new, slots) -> np.ndarray:
+        """(d, N) values minus their causal running mean (``groups.running_deviation`` one step at a
+        time), kept in ``cols`` of each slot's ``ema`` row; a new track's mean starts at its value."""
+        x = x.T.astype(np.float64)
+        m = self.ema[slots, cols]
+        m = np.where(new[:, None], x, m + ALPHA * (x - m))
+        self.ema[slots, cols] = m
+        return (x - m).T.astype(np.float32)
 
     def _diff(self, key, x, ok, new, slots, angular=False) -> np.ndarray:
         """``pose.time_diff``'s last step on (previous, current), (d, N); a new track has no previous frame."""

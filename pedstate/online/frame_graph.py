@@ -37,13 +37,19 @@ import torch
 from torch import nn
 
 from pedstate.features import FeatureConfig, box, pose, scale
-from pedstate.features.groups import group_dims
+from pedstate.features.groups import ALPHA, group_dims
 from pedstate.online.step import fold_weights, state_size
 from pedstate.tracks.keypoints import J, NUM_JOINTS
 
 PI = math.pi
 POSE_PARTS = ("distance_prev", "distance_prev_ok", "angle_prev", "angle_prev_ok")  # float32 values, first in the row
 L_SCALE = max(scale.LAGS) + 1  # forward-filled log lengths kept: this frame and the 30 before
+RELATIVE = {"relative": "position", "relative_distance": "distance"}  # each relative group's values
+
+
+def computed(groups: list[str]) -> list[str]:
+    """The groups whose values the graph computes: those in use and the relative groups' values."""
+    return list(groups) + [v for g, v in RELATIVE.items() if g in groups and v not in groups]
 
 
 def history_layout(cfg: FeatureConfig, groups: list[str]) -> list[tuple[str, int, int]]:
@@ -64,6 +70,9 @@ def history_layout(cfg: FeatureConfig, groups: list[str]) -> list[tuple[str, int
     parts = values + flags
     if "scale" in groups:
         parts += [("scale_seen", 1), ("scale_log_length", L_SCALE), ("scale_ok", L_SCALE)]
+    for g in RELATIVE:
+        if g in groups:
+            parts += [(f"{g}_seen", 1), (f"{g}_mean", group_dims(cfg)[g])]
     if "box" in groups:
         parts += [("box_seen", 1), ("box_previous", 5), ("box_signals", box.HIST * box.NUM_SIGNALS),
                   ("box_band_energy", box.ENERGY * 5 * len(box.BANDS))]
@@ -210,14 +219,18 @@ class PoseColumns:
             self.rows += rows
 
         ad, dist, angle = "angle_dynamic" in groups, "distance" in groups, "angle" in groups
+        # a group's columns: its input columns, or none (-1) where only a relative group reads them
+        cols = lambda g, start, n: [offset[g] + start + i for i in range(n)] if g in groups else [-1] * n  # noqa: E731
+        self.start = {}  # where the values of position and distance begin in the block
         if ad:
             add(ANGLE_SETS, [-1] * 16)  # the angles themselves are no feature: their change is
-        if dist:
-            d = offset["distance"]
-            add(pairs, [d + i for i in range(4)])  # pair width / hip width
-            add(pairs + pairs, [d + 4 + i for i in range(8)])  # pair dx, dy / height
-        if "position" in groups:
-            add([(j, ls, rs) for j, _ in POS], [offset["position"] + i for i in range(20)])
+        if "distance" in computed(groups):
+            self.start["distance"] = len(self.sets)
+            add(pairs, cols("distance", 0, 4))  # pair width / hip width
+            add(pairs + pairs, cols("distance", 4, 8))  # pair dx, dy / height
+        if "position" in computed(groups):
+            self.start["position"] = len(self.sets)
+            add([(j, ls, rs) for j, _ in POS], cols("position", 0, 20))
         if angle:
             add(ANGLE_SETS, [offset["angle"] + i for i in ANGLE_ORDER])  # sin
             add(ANGLE_SETS, [offset["angle"] + 16 + i for i in ANGLE_ORDER])  # cos
@@ -254,12 +267,14 @@ class FrameStep(nn.Module):
                              f"{self.groups} of {cfg}")
         self.cols = PoseColumns(cfg, self.groups)
         offset = dict(zip(self.groups, torch.cumsum(torch.tensor([0, *[dims[g] for g in self.groups]]), 0).tolist()))
-        # the input's columns: the pose block, its dynamic columns, then scale and box in the groups' order
-        self.tail = [g for g in self.groups if g in ("scale", "box")]
+        # the input's columns: the pose block, its dynamic columns, then scale, box and the relative
+        # groups in the groups' order
+        self.tail = [g for g in self.groups if g in ("scale", "box", *RELATIVE)]
         rows = self.cols.rows + self.cols.dynamic_rows + [offset[g] + i for g in self.tail for i in range(dims[g])]
         self.step = FoldedStep(net, rows)
-        A, self.lin = _linear_map(self.groups)
-        B, bias, self.ok_split = self.cols.validity("distance" in self.groups)
+        self.computed = computed(self.groups)
+        A, self.lin = _linear_map(self.computed)
+        B, bias, self.ok_split = self.cols.validity("distance" in self.computed)
         self.register_buffer("A", A)
         self.register_buffer("B", B)
         self.register_buffer("ok_bias", bias)
@@ -304,6 +319,9 @@ class FrameStep(nn.Module):
             vb = self._pose(keypoints, history, feats, new_hist)
         if "scale" in self.groups:
             self._scale(keypoints, vb, history, feats, new_hist)
+        for g, values in RELATIVE.items():
+            if g in self.groups:
+                self._relative(g, feats["pose"], self.cols.start[values], history, feats, new_hist)
         if "box" in self.groups:
             self._box(boxes, ego, history, image_width, feats, new_hist)
         x = torch.cat([feats[g] for g in (["pose"] if self.cols.width else []) + self.tail], dim=1)
@@ -323,7 +341,7 @@ class FrameStep(nn.Module):
 
     def _pose(self, kp, history, feats, new_hist):
         """The pose groups' block (``PoseColumns`` order) into ``feats["pose"]``; returns the valid joints."""
-        n, g, cols = kp.shape[0], self.groups, self.cols
+        n, g, cols = kp.shape[0], self.computed, self.cols
         blk = dict(zip(self.lin, torch.split(kp.reshape(n, NUM_JOINTS * 3) @ self.A, list(self.lin.values()), dim=1)))
         vb2 = blk["conf2"] >= self.thr
         if not cols.width:  # the scale group alone
@@ -384,6 +402,15 @@ class FrameStep(nn.Module):
         r = torch.clamp((now - back) / torch.clamp(span, min=1.0) * scale.FPS, -scale.LIMIT, scale.LIMIT)
         feats["scale"] = torch.where(now_ok & back_ok, r, 0.0).to(torch.float32)
         new_hist["scale_seen"], new_hist["scale_log_length"], new_hist["scale_ok"] = seen + 1, vals, oks
+
+    def _relative(self, g, block, start, history, feats, new_hist):
+        """The values at ``block[:, start:]`` minus their running mean (float64, as
+        ``groups.running_deviation``); a track's first frame (``seen`` 0) starts the mean at its values."""
+        x = block[:, start:start + group_dims(self.cfg)[g]].double()
+        seen, m = self._h(history, f"{g}_seen"), self._h(history, f"{g}_mean")
+        m = torch.where(seen > 0, m + ALPHA * (x - m), x)
+        feats[g] = (x - m).to(torch.float32)
+        new_hist[f"{g}_seen"], new_hist[f"{g}_mean"] = seen + 1, m
 
     def _box(self, boxes, ego, history, image_width, feats, new_hist):
         b = boxes.double()

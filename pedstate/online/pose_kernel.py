@@ -8,7 +8,8 @@ keypoints; validity is compared in float32, as NumPy compares float32 confidence
 sin/cos are its direction cosines (-dy / r, dx / r), exact, so only the dynamic angles need
 ``atan2``. Each slot's previous observation (``prev``, slots x NPREV: 12 distances, then 16 raw
 angles, NaN where the feature was missing) is one contiguous row, so a track's history is two cache
-lines whatever its slot; it is gathered per block, differenced, and written back.
+lines whatever its slot; it is gathered per block, differenced, and written back. The relative
+groups' running means (``ema``, slots x NEMA: position's 20, then the distances' 12) are rows too.
 """
 
 from __future__ import annotations
@@ -17,12 +18,14 @@ import math
 
 import numpy as np
 
+from pedstate.features.groups import ALPHA
 from pedstate.features.pose import CROSS, HIP_FLOOR, LIMB_JOINTS, MIN_HEIGHT, PAIRS, SEGMENTS
 from pedstate.online.kernels import atan2, jit, wrap
 from pedstate.tracks.keypoints import J
 
 CHUNK = 64  # tracks per block: its scratch rows stay in L1/L2 (32, 64, 128 measured; 64 best)
 NPREV = 28
+NEMA = 32  # the running means: relative's 20, then relative_distance's 12
 LIMB = np.array(LIMB_JOINTS)
 PAIR = np.array(PAIRS)
 SEG = np.array(SEGMENTS + CROSS)  # 8 limb segments then 4 cross-limb pairs, the 12 measured directions
@@ -31,13 +34,14 @@ LS, RS, LH, RH = J["l_shoulder"], J["r_shoulder"], J["l_hip"], J["r_hip"]
 
 
 @jit
-def step(kp, box, slots, new, thr, prev, cols, F):
+def step(kp, box, slots, new, thr, prev, ema, cols, F):
     """kp (N, 17, 3) float32, box (N, d_box) float32 (the box group, computed outside), slots (N,),
-    new (N,) bool, thr float32, prev (slots, NPREV) float64 read and updated in place;
-    cols = [c_pos, c_dist, dynamic distance 0|1, c_ang, c_dyn, c_box, D], -1 for an absent group.
-    Writes the features, transposed, to F[:, :N] (F: (D, >= N) float32)."""
+    new (N,) bool, thr float32, prev (slots, NPREV) and ema (slots, NEMA) float64 read and updated in
+    place; cols = [c_pos, c_dist, dynamic distance 0|1, c_ang, c_dyn, c_box, D, c_rel, c_rel_dist], -1
+    for an absent group. Writes the features, transposed, to F[:, :N] (F: (D, >= N) float32)."""
     c_pos, c_dist, dyn, c_ang, c_dyn, c_box = cols[0], cols[1], cols[2] > 0, cols[3], cols[4], cols[5]
-    pose = c_pos >= 0 or c_dist >= 0 or c_ang >= 0 or c_dyn >= 0
+    c_rel, c_reld = cols[7], cols[8]
+    pose = c_pos >= 0 or c_dist >= 0 or c_ang >= 0 or c_dyn >= 0 or c_rel >= 0 or c_reld >= 0
     X, Y, V = np.empty((17, CHUNK)), np.empty((17, CHUNK)), np.empty((17, CHUNK))  # V: 1.0 valid, 0.0 not
     H, IH = np.empty(CHUNK), np.empty(CHUNK)
     DX, DY, SN, CS = np.empty((16, CHUNK)), np.empty((16, CHUNK)), np.empty((16, CHUNK)), np.empty((16, CHUNK))
@@ -56,6 +60,12 @@ def step(kp, box, slots, new, thr, prev, cols, F):
             _position(X, Y, V, IH, S[0], Fc, c_pos, m)
         if c_dist >= 0:
             _distance(X, Y, V, H, IH, OKD, S[0], Fc, c_dist, m)
+        if c_rel >= 0:  # the values again, then minus their running mean
+            _position(X, Y, V, IH, S[0], Fc, c_rel, m)
+            _deviation(Fc, c_rel, 20, ema, 0, slots, new, c0, m)
+        if c_reld >= 0:
+            _distance(X, Y, V, H, IH, OKD, S[0], Fc, c_reld, m)
+            _deviation(Fc, c_reld, 12, ema, 20, slots, new, c0, m)
         if c_ang >= 0 or c_dyn >= 0:
             _directions(X, Y, V, DX, DY, SN, CS, OK, S[0], m)
         if c_ang >= 0:
@@ -155,6 +165,20 @@ def _distance(X, Y, V, H, IH, OK, ihip, F, c, m):
             F[c + 4 + k, t] = (X[a, t] - X[b, t]) * IH[t] * OK[k, t]
         for t in range(m):
             F[c + 8 + k, t] = (Y[a, t] - Y[b, t]) * IH[t] * OK[k, t]
+
+
+@jit
+def _deviation(F, c, d, ema, e, slots, new, c0, m):
+    """F[c:c + d] minus its causal running mean, each slot's kept in ema[slot, e:e + d] (float64, as
+    ``FeatureStream`` keeps it); a new track's mean starts at its first value."""
+    for t in range(m):
+        row = ema[slots[c0 + t]]
+        fresh = new[c0 + t]
+        for k in range(d):
+            x = np.float64(F[c + k, t])
+            mu = x if fresh else row[e + k] + ALPHA * (x - row[e + k])
+            row[e + k] = mu
+            F[c + k, t] = x - mu
 
 
 @jit

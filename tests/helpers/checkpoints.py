@@ -20,6 +20,8 @@ CONFIGS = {
     "box": FeatureConfig(groups=["box"]),
     "pose_box": FeatureConfig(groups=["position", "distance", "angle", "angle_dynamic", "box"]),
     "pose_scale": FeatureConfig(groups=["position", "distance", "angle", "angle_dynamic", "scale"]),
+    "pose_relative": FeatureConfig(groups=["position", "distance", "angle", "angle_dynamic", "scale", "relative",
+                                           "relative_distance"]),
 }
 
 

@@ -6,7 +6,7 @@ import numpy as np
 import pytest
 import torch
 
-from pedstate.features import extract
+from pedstate.features import FeatureConfig, extract
 from pedstate.online import OnlineEstimator, kernels
 from pedstate.online import frame_graph
 from pedstate.online.fast_net import FastNet
@@ -20,6 +20,8 @@ from tests.helpers.tracks import make_track
 FRAMES = 60
 needs_numba = pytest.mark.skipif(not kernels.AVAILABLE, reason="the fast backend needs numba")
 BACKENDS = ["torch", "numpy", "onnx", "graph", pytest.param("fast", marks=needs_numba)]
+# and the relative groups without the values they follow (position, distance), out of the usual order
+STREAM_CONFIGS = {**CONFIGS, "relative_alone": FeatureConfig(groups=["relative_distance", "angle_dynamic", "relative"])}
 
 
 def backend(net, name, cfg=None):
@@ -80,10 +82,11 @@ def stream(est, tracks) -> dict:
 
 
 @pytest.mark.parametrize("rnn", ["gru", "lstm"])
-@pytest.mark.parametrize("features", list(CONFIGS))
+@pytest.mark.parametrize("features", list(STREAM_CONFIGS))
 @pytest.mark.parametrize("name", BACKENDS)
 def test_stream_equals_batch(features, rnn, name):
-    cfg, net = CONFIGS[features], make_net(CONFIGS[features], rnn, seed=len(features))
+    cfg = STREAM_CONFIGS[features]
+    net = make_net(cfg, rnn, seed=len(features))
     tracks = scene()
     est = OnlineEstimator(backend(net, name, cfg), cfg, list(net.config.group_dims), max_age=10, capacity=2)
     got = stream(est, tracks)
@@ -225,12 +228,12 @@ def test_bad_calls_are_named():
 
 
 @needs_numba
-@pytest.mark.parametrize("features", ["all", "no_dynamic", "pose_box"])
+@pytest.mark.parametrize("features", ["all", "no_dynamic", "pose_box", "pose_relative", "relative_alone"])
 def test_jit_features_equal_extract(features):
     """The compiled feature pass against ``features.extract`` (pose.py) on each track's observed frames."""
     from pedstate.online.feature_stream import FeatureStream
 
-    cfg = CONFIGS[features]
+    cfg = STREAM_CONFIGS[features]
     tracks = scene()
     tr = tracks[2][0]
     tr.keypoints[7, 11, :2] = tr.keypoints[7, 12, :2]  # hips on top of each other (side view)
