@@ -47,7 +47,8 @@ def batch_p(net, track, cfg) -> np.ndarray:
 def scene() -> dict:
     """Track id -> (full track over all frames, observed frame numbers).
 
-    Births and deaths mid-stream, gaps of a few frames, missing joints, one frame with no pose,
+    Births and deaths mid-stream, gaps of a few frames, missing joints, one frame with no pose
+    and one with a box but no matched pose (``pose_mask`` False: all-zero confidence when streamed),
     and id 3 that dies (unseen > max_age) and comes back as a new track.
     """
     rng = np.random.default_rng(1)
@@ -59,6 +60,7 @@ def scene() -> dict:
         kp = tr.keypoints
         kp[rng.random((FRAMES, 17)) < 0.15, 2] = 0.0  # missing joints
         kp[FRAMES // 2, :, 2] = 0.0  # a frame with no pose at all
+        tr.pose_mask[FRAMES // 2 + 5] = False  # its keypoints stay: batch reads the mask
         out[tid] = (tr, frames)
     return out
 
@@ -70,11 +72,18 @@ def observed(track, frames):
                  track.labels[frames], track.pose_mask[frames])
 
 
+def frame_keypoints(tracks, ids, f) -> np.ndarray:
+    """What a caller passes at frame f: a frame without a pose as all-zero confidence."""
+    kp = np.stack([tracks[t][0].keypoints[f] for t in ids]) if ids else np.zeros((0, 17, 3), np.float32)
+    kp[..., 2] *= np.array([tracks[t][0].pose_mask[f] for t in ids], bool).reshape(-1, 1)
+    return kp
+
+
 def stream(est, tracks) -> dict:
     got = {tid: {} for tid in tracks}
     for f in range(FRAMES):
         ids = [tid for tid, (_, frames) in tracks.items() if f in frames]
-        kp = np.stack([tracks[t][0].keypoints[f] for t in ids]) if ids else np.zeros((0, 17, 3), np.float32)
+        kp = frame_keypoints(tracks, ids, f)
         bx = np.stack([tracks[t][0].boxes[f] for t in ids]) if ids else np.zeros((0, 4), np.float32)
         for t, p in zip(ids, est.update_arrays(f, np.array(ids, np.int64), kp, bx)):
             got[t][f] = p
@@ -246,7 +255,7 @@ def test_jit_features_equal_extract(features):
         ids = [tid for tid, (_, frames) in tracks.items() if f in frames]
         if not ids:
             continue
-        kp = np.stack([tracks[t][0].keypoints[f] for t in ids])
+        kp = frame_keypoints(tracks, ids, f)
         bx = np.stack([tracks[t][0].boxes[f] for t in ids])
         first = np.array([f == tracks[t][1][0] for t in ids])
         rows = fs.step(kp, bx, first, np.array([slot[t] for t in ids]))
