@@ -7,6 +7,11 @@ Embedding groups (each gets its own Linear -> BatchNorm -> tanh in the model):
   angle_dynamic  wrapped time differences of the 16 raw angles                16
   box            the bounding-box track alone, with the ego-vehicle state     66
   scale          rate of change of the neck-to-ankle log length, 2/8/30 frames  3
+  relative       position minus its causal running mean (``ALPHA``)          20
+  relative_distance  the 12 static distances minus their running mean        12
+The relative groups cancel what is static in a track (build, stance: an offset of the position
+and distance values) and keep the motion about it. A frame without a pose (or joints) has those
+values 0, and the mean takes them in like any other frame.
 ``dynamic=False`` drops the time differences inside ``distance`` and the
 ``angle_dynamic`` group (the paper's "without dynamic" ablation).
 """

@@ -13,7 +13,8 @@ A track's first frame starts from all-zero state and history rows; after each fr
 keeps the two ``*_out`` rows for the track's next frame (a frame where the track is absent passes
 nothing and changes nothing). So every track's carried state is two plain arrays and the "is this
 a new track" flag is the zero row itself: every validity flag and frame counter in the history is
-0 there. Features are computed as ``features.pose`` (float32), ``features.scale`` and
+0 there (a relative group's running mean starts at its first frame's values, where its frame
+count is 0). Features are computed as ``features.pose`` (float32), ``features.scale`` and
 ``features.box`` (float64) compute them; the parity tests hold the graph to ``OnlineEstimator``.
 
 Example:
@@ -57,7 +58,8 @@ def history_layout(cfg: FeatureConfig, groups: list[str]) -> list[tuple[str, int
 
     The pose groups' parts come first, their values then their validity flags, as the graph
     computes them in one block each (``angle_prev``: the 12 raw angles, then the 4 differences
-    of segment angles unwrapped; the dynamic group wraps the change).
+    of segment angles unwrapped; the dynamic group wraps the change). A relative group keeps its
+    frame count and the running mean of its values (float64).
 
     >>> history_layout(FeatureConfig(groups=["angle_dynamic"]), ["angle_dynamic"])
     [('angle_prev', 0, 16), ('angle_prev_ok', 16, 32)]
