@@ -13,8 +13,8 @@ A track's first frame starts from all-zero state and history rows; after each fr
 keeps the two ``*_out`` rows for the track's next frame (a frame where the track is absent passes
 nothing and changes nothing). So every track's carried state is two plain arrays and the "is this
 a new track" flag is the zero row itself: every validity flag and frame counter in the history is
-0 there (a relative group's running mean starts at its first frame's values, where its frame
-count is 0). Features are computed as ``features.pose`` (float32), ``features.scale`` and
+0 there (the relative groups' running means start at their first frame's values, where their
+frame count is 0). Features are computed as ``features.pose`` (float32), ``features.scale`` and
 ``features.box`` (float64) compute them; the parity tests hold the graph to ``OnlineEstimator``.
 
 Example:
@@ -45,7 +45,8 @@ from pedstate.tracks.keypoints import J, NUM_JOINTS
 PI = math.pi
 POSE_PARTS = ("distance_prev", "distance_prev_ok", "angle_prev", "angle_prev_ok")  # float32 values, first in the row
 L_SCALE = max(scale.LAGS) + 1  # forward-filled log lengths kept: this frame and the 30 before
-RELATIVE = {"relative": "position", "relative_distance": "distance"}  # each relative group's values
+# each relative group's values, in the order the pose block holds them (distance, then position)
+RELATIVE = {"relative_distance": "distance", "relative": "position"}
 
 
 def computed(groups: list[str]) -> list[str]:
@@ -58,8 +59,9 @@ def history_layout(cfg: FeatureConfig, groups: list[str]) -> list[tuple[str, int
 
     The pose groups' parts come first, their values then their validity flags, as the graph
     computes them in one block each (``angle_prev``: the 12 raw angles, then the 4 differences
-    of segment angles unwrapped; the dynamic group wraps the change). A relative group keeps its
-    frame count and the running mean of its values (float64).
+    of segment angles unwrapped; the dynamic group wraps the change). The relative groups keep
+    their frame count and the running means of their values (float64), the 12 distances' then the
+    20 positions', one block as the pose block holds the values.
 
     >>> history_layout(FeatureConfig(groups=["angle_dynamic"]), ["angle_dynamic"])
     [('angle_prev', 0, 16), ('angle_prev_ok', 16, 32)]
@@ -72,9 +74,9 @@ def history_layout(cfg: FeatureConfig, groups: list[str]) -> list[tuple[str, int
     parts = values + flags
     if "scale" in groups:
         parts += [("scale_seen", 1), ("scale_log_length", L_SCALE), ("scale_ok", L_SCALE)]
-    for g in RELATIVE:
-        if g in groups:
-            parts += [(f"{g}_seen", 1), (f"{g}_mean", group_dims(cfg)[g])]
+    relative = [g for g in RELATIVE if g in groups]
+    if relative:
+        parts += [("relative_seen", 1), ("relative_mean", sum(group_dims(cfg)[g] for g in relative))]
     if "box" in groups:
         parts += [("box_seen", 1), ("box_previous", 5), ("box_signals", box.HIST * box.NUM_SIGNALS),
                   ("box_band_energy", box.ENERGY * 5 * len(box.BANDS))]
@@ -223,7 +225,7 @@ class PoseColumns:
         ad, dist, angle = "angle_dynamic" in groups, "distance" in groups, "angle" in groups
         # a group's columns: its input columns, or none (-1) where only a relative group reads them
         cols = lambda g, start, n: [offset[g] + start + i for i in range(n)] if g in groups else [-1] * n  # noqa: E731
-        self.start = {}  # where the values of position and distance begin in the block
+        self.start = {}  # where the values of distance and position begin in the block (side by side)
         if ad:
             add(ANGLE_SETS, [-1] * 16)  # the angles themselves are no feature: their change is
         if "distance" in computed(groups):
@@ -269,10 +271,13 @@ class FrameStep(nn.Module):
                              f"{self.groups} of {cfg}")
         self.cols = PoseColumns(cfg, self.groups)
         offset = dict(zip(self.groups, torch.cumsum(torch.tensor([0, *[dims[g] for g in self.groups]]), 0).tolist()))
-        # the input's columns: the pose block, its dynamic columns, then scale, box and the relative
-        # groups in the groups' order
-        self.tail = [g for g in self.groups if g in ("scale", "box", *RELATIVE)]
-        rows = self.cols.rows + self.cols.dynamic_rows + [offset[g] + i for g in self.tail for i in range(dims[g])]
+        # the input's columns: the pose block, its dynamic columns, scale and box in the groups' order,
+        # then the relative groups (one block: their values lie side by side in the pose block)
+        self.relative = [g for g in RELATIVE if g in self.groups]
+        self.tail = [g for g in self.groups if g in ("scale", "box")] + ["relative"] * bool(self.relative)
+        rows = self.cols.rows + self.cols.dynamic_rows + [offset[g] + i for g in self.tail if g != "relative"
+                                                          for i in range(dims[g])]
+        rows += [offset[g] + i for g in self.relative for i in range(dims[g])]
         self.step = FoldedStep(net, rows)
         self.computed = computed(self.groups)
         A, self.lin = _linear_map(self.computed)
@@ -321,9 +326,8 @@ class FrameStep(nn.Module):
             vb = self._pose(keypoints, history, feats, new_hist)
         if "scale" in self.groups:
             self._scale(keypoints, vb, history, feats, new_hist)
-        for g, values in RELATIVE.items():
-            if g in self.groups:
-                self._relative(g, feats["pose"], self.cols.start[values], history, feats, new_hist)
+        if self.relative:
+            self._relative(feats["pose"], history, feats, new_hist)
         if "box" in self.groups:
             self._box(boxes, ego, history, image_width, feats, new_hist)
         x = torch.cat([feats[g] for g in (["pose"] if self.cols.width else []) + self.tail], dim=1)
@@ -405,14 +409,16 @@ class FrameStep(nn.Module):
         feats["scale"] = torch.where(now_ok & back_ok, r, 0.0).to(torch.float32)
         new_hist["scale_seen"], new_hist["scale_log_length"], new_hist["scale_ok"] = seen + 1, vals, oks
 
-    def _relative(self, g, block, start, history, feats, new_hist):
-        """The values at ``block[:, start:]`` minus their running mean (float64, as
-        ``groups.running_deviation``); a track's first frame (``seen`` 0) starts the mean at its values."""
-        x = block[:, start:start + group_dims(self.cfg)[g]].double()
-        seen, m = self._h(history, f"{g}_seen"), self._h(history, f"{g}_mean")
+    def _relative(self, block, history, feats, new_hist):
+        """The relative groups' values in the pose block minus their running means (float64, as
+        ``groups.running_deviation``); a track's first frame (``seen`` 0) starts the means at its values."""
+        a, b = self.slices["relative_mean"]
+        start = self.cols.start[RELATIVE[self.relative[0]]]
+        x = block[:, start:start + b - a].double()
+        seen, m = self._h(history, "relative_seen"), self._h(history, "relative_mean")
         m = torch.where(seen > 0, m + ALPHA * (x - m), x)
-        feats[g] = (x - m).to(torch.float32)
-        new_hist[f"{g}_seen"], new_hist[f"{g}_mean"] = seen + 1, m
+        feats["relative"] = (x - m).to(torch.float32)
+        new_hist["relative_seen"], new_hist["relative_mean"] = seen + 1, m
 
     def _box(self, boxes, ego, history, image_width, feats, new_hist):
         b = boxes.double()

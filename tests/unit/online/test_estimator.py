@@ -124,8 +124,9 @@ def test_backends_agree_on_two_layers(rnn):
 
 
 @pytest.mark.parametrize("rnn", ["gru", "lstm"])
-def test_frame_graph_equals_the_estimator_on_two_layers(rnn):
-    cfg = CONFIGS["pose_scale"]
+@pytest.mark.parametrize("features", ["pose_scale", "pose_relative"])
+def test_frame_graph_equals_the_estimator_on_two_layers(features, rnn):
+    cfg = CONFIGS[features]
     net = make_net(cfg, rnn, num_layers=2, hidden_size=32)
     tracks = scene()
     ests = [OnlineEstimator(backend(net, name, cfg), cfg, list(net.config.group_dims), max_age=10)
@@ -136,11 +137,12 @@ def test_frame_graph_equals_the_estimator_on_two_layers(rnn):
 
 
 
-def test_frame_graph_on_degenerate_poses():
+@pytest.mark.parametrize("features", ["pose_scale", "pose_relative"])
+def test_frame_graph_on_degenerate_poses(features):
     """Two valid joints on one pixel, every joint on one pixel, an all-zero pose (OpenPose's missing
     person), horizontal segments, coordinates and confidences out of range: the graph's atan2 is 0
     at (0, 0) as NumPy's is (0 / 0 made it NaN), and it gives what the NumPy backend gives."""
-    cfg = CONFIGS["pose_scale"]
+    cfg = CONFIGS[features]
     net = make_net(cfg, "gru")
     rng = np.random.default_rng(3)
     ests = [OnlineEstimator(backend(net, name, cfg), cfg, list(net.config.group_dims)) for name in ("numpy", "graph")]
