@@ -7,6 +7,11 @@ Embedding groups (each gets its own Linear -> BatchNorm -> tanh in the model):
   angle_dynamic  wrapped time differences of the 16 raw angles                16
   box            the bounding-box track alone, with the ego-vehicle state     66
   scale          rate of change of the neck-to-ankle log length, 2/8/30 frames  3
+  relative       position minus its causal running mean (``ALPHA``)          20
+  relative_distance  the 12 static distances minus their running mean        12
+The relative groups cancel what is static in a track (build, stance: an offset of the position
+and distance values) and keep the motion about it. A frame without a pose (or joints) has those
+values 0, and the mean takes them in like any other frame.
 ``dynamic=False`` drops the time differences inside ``distance`` and the
 ``angle_dynamic`` group (the paper's "without dynamic" ablation).
 """
@@ -25,9 +30,20 @@ from pedstate.features.scale import DIM as SCALE_DIM
 from pedstate.features.scale import scale_features
 from pedstate.tracks.track import Track
 
-GROUPS = ("position", "distance", "angle", "angle_dynamic", "box", "scale")
+GROUPS = ("position", "distance", "angle", "angle_dynamic", "box", "scale", "relative", "relative_distance")
 PAPER_GROUPS = GROUPS[:4]  # the paper's four: the default
-POSE_GROUPS = (*PAPER_GROUPS, "scale")  # the groups that read keypoints
+POSE_GROUPS = (*PAPER_GROUPS, "scale", "relative", "relative_distance")  # the groups that read keypoints
+ALPHA = 1.0 / 30  # the running pose's weight per frame: about a second's memory at 30 fps
+
+
+def running_deviation(x: np.ndarray) -> np.ndarray:
+    """(T, d) -> x minus its causal exponential running mean (the first frame: itself)."""
+    from scipy.signal import lfilter
+
+    if not len(x):
+        return x
+    m = lfilter([ALPHA], [1.0, -(1.0 - ALPHA)], x, axis=0, zi=((1.0 - ALPHA) * x[:1]))[0]
+    return (x - m).astype(np.float32)
 
 
 @dataclass
@@ -68,7 +84,7 @@ class FeatureConfig:
 
 def group_dims(cfg: FeatureConfig) -> dict[str, int]:
     dims = {"position": 20, "distance": 24 if cfg.dynamic else 12, "angle": 32,
-            "angle_dynamic": 16, "box": BOX_DIM, "scale": SCALE_DIM}
+            "angle_dynamic": 16, "box": BOX_DIM, "scale": SCALE_DIM, "relative": 20, "relative_distance": 12}
     return {g: dims[g] for g in cfg.groups}
 
 
@@ -102,6 +118,10 @@ def extract_many(tracks: list[Track], cfg: FeatureConfig, block: int = 4096) -> 
             if "scale" in cfg.groups:
                 valid = (t.keypoints[..., 2] >= cfg.conf_threshold) & t.pose_mask[:, None]
                 feats["scale"] = scale_features(t.keypoints, valid)
+            if "relative" in cfg.groups:
+                feats["relative"] = running_deviation(feats["_position"])
+            if "relative_distance" in cfg.groups:
+                feats["relative_distance"] = running_deviation(feats["_distance"])
             out.append({g: feats[g] for g in cfg.groups})
     return out
 
@@ -126,6 +146,10 @@ def _pose_groups(kp: np.ndarray, pose_mask: np.ndarray, first: np.ndarray, cfg: 
     H = pose.pose_height_rows(y, v)
     if "position" in cfg.groups:
         out["position"] = pose.position_rows(x, y, v, H)
+    if "relative" in cfg.groups:
+        out["_position"] = pose.position_rows(x, y, v, H)
+    if "relative_distance" in cfg.groups:
+        out["_distance"] = pose.distance_rows(x, y, v, H)[0]
     if "distance" in cfg.groups:
         d, ok = pose.distance_rows(x, y, v, H)
         if cfg.dynamic:

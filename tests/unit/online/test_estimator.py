@@ -6,7 +6,7 @@ import numpy as np
 import pytest
 import torch
 
-from pedstate.features import extract
+from pedstate.features import FeatureConfig, extract
 from pedstate.online import OnlineEstimator, kernels
 from pedstate.online import frame_graph
 from pedstate.online.fast_net import FastNet
@@ -20,6 +20,8 @@ from tests.helpers.tracks import make_track
 FRAMES = 60
 needs_numba = pytest.mark.skipif(not kernels.AVAILABLE, reason="the fast backend needs numba")
 BACKENDS = ["torch", "numpy", "onnx", "graph", pytest.param("fast", marks=needs_numba)]
+# and the relative groups without the values they follow (position, distance), out of the usual order
+STREAM_CONFIGS = {**CONFIGS, "relative_alone": FeatureConfig(groups=["relative_distance", "angle_dynamic", "relative"])}
 
 
 def backend(net, name, cfg=None):
@@ -45,7 +47,8 @@ def batch_p(net, track, cfg) -> np.ndarray:
 def scene() -> dict:
     """Track id -> (full track over all frames, observed frame numbers).
 
-    Births and deaths mid-stream, gaps of a few frames, missing joints, one frame with no pose,
+    Births and deaths mid-stream, gaps of a few frames, missing joints, one frame with no pose
+    and one with a box but no matched pose (``pose_mask`` False: all-zero confidence when streamed),
     and id 3 that dies (unseen > max_age) and comes back as a new track.
     """
     rng = np.random.default_rng(1)
@@ -57,6 +60,7 @@ def scene() -> dict:
         kp = tr.keypoints
         kp[rng.random((FRAMES, 17)) < 0.15, 2] = 0.0  # missing joints
         kp[FRAMES // 2, :, 2] = 0.0  # a frame with no pose at all
+        tr.pose_mask[FRAMES // 2 + 5] = False  # its keypoints stay: batch reads the mask
         out[tid] = (tr, frames)
     return out
 
@@ -68,11 +72,18 @@ def observed(track, frames):
                  track.labels[frames], track.pose_mask[frames])
 
 
+def frame_keypoints(tracks, ids, f) -> np.ndarray:
+    """What a caller passes at frame f: a frame without a pose as all-zero confidence."""
+    kp = np.stack([tracks[t][0].keypoints[f] for t in ids]) if ids else np.zeros((0, 17, 3), np.float32)
+    kp[..., 2] *= np.array([tracks[t][0].pose_mask[f] for t in ids], bool).reshape(-1, 1)
+    return kp
+
+
 def stream(est, tracks) -> dict:
     got = {tid: {} for tid in tracks}
     for f in range(FRAMES):
         ids = [tid for tid, (_, frames) in tracks.items() if f in frames]
-        kp = np.stack([tracks[t][0].keypoints[f] for t in ids]) if ids else np.zeros((0, 17, 3), np.float32)
+        kp = frame_keypoints(tracks, ids, f)
         bx = np.stack([tracks[t][0].boxes[f] for t in ids]) if ids else np.zeros((0, 4), np.float32)
         for t, p in zip(ids, est.update_arrays(f, np.array(ids, np.int64), kp, bx)):
             got[t][f] = p
@@ -80,10 +91,11 @@ def stream(est, tracks) -> dict:
 
 
 @pytest.mark.parametrize("rnn", ["gru", "lstm"])
-@pytest.mark.parametrize("features", list(CONFIGS))
+@pytest.mark.parametrize("features", list(STREAM_CONFIGS))
 @pytest.mark.parametrize("name", BACKENDS)
 def test_stream_equals_batch(features, rnn, name):
-    cfg, net = CONFIGS[features], make_net(CONFIGS[features], rnn, seed=len(features))
+    cfg = STREAM_CONFIGS[features]
+    net = make_net(cfg, rnn, seed=len(features))
     tracks = scene()
     est = OnlineEstimator(backend(net, name, cfg), cfg, list(net.config.group_dims), max_age=10, capacity=2)
     got = stream(est, tracks)
@@ -112,8 +124,9 @@ def test_backends_agree_on_two_layers(rnn):
 
 
 @pytest.mark.parametrize("rnn", ["gru", "lstm"])
-def test_frame_graph_equals_the_estimator_on_two_layers(rnn):
-    cfg = CONFIGS["pose_scale"]
+@pytest.mark.parametrize("features", ["pose_scale", "pose_relative"])
+def test_frame_graph_equals_the_estimator_on_two_layers(features, rnn):
+    cfg = CONFIGS[features]
     net = make_net(cfg, rnn, num_layers=2, hidden_size=32)
     tracks = scene()
     ests = [OnlineEstimator(backend(net, name, cfg), cfg, list(net.config.group_dims), max_age=10)
@@ -124,11 +137,12 @@ def test_frame_graph_equals_the_estimator_on_two_layers(rnn):
 
 
 
-def test_frame_graph_on_degenerate_poses():
+@pytest.mark.parametrize("features", ["pose_scale", "pose_relative"])
+def test_frame_graph_on_degenerate_poses(features):
     """Two valid joints on one pixel, every joint on one pixel, an all-zero pose (OpenPose's missing
     person), horizontal segments, coordinates and confidences out of range: the graph's atan2 is 0
     at (0, 0) as NumPy's is (0 / 0 made it NaN), and it gives what the NumPy backend gives."""
-    cfg = CONFIGS["pose_scale"]
+    cfg = CONFIGS[features]
     net = make_net(cfg, "gru")
     rng = np.random.default_rng(3)
     ests = [OnlineEstimator(backend(net, name, cfg), cfg, list(net.config.group_dims)) for name in ("numpy", "graph")]
@@ -225,12 +239,12 @@ def test_bad_calls_are_named():
 
 
 @needs_numba
-@pytest.mark.parametrize("features", ["all", "no_dynamic", "pose_box"])
+@pytest.mark.parametrize("features", ["all", "no_dynamic", "pose_box", "pose_relative", "relative_alone"])
 def test_jit_features_equal_extract(features):
     """The compiled feature pass against ``features.extract`` (pose.py) on each track's observed frames."""
     from pedstate.online.feature_stream import FeatureStream
 
-    cfg = CONFIGS[features]
+    cfg = STREAM_CONFIGS[features]
     tracks = scene()
     tr = tracks[2][0]
     tr.keypoints[7, 11, :2] = tr.keypoints[7, 12, :2]  # hips on top of each other (side view)
@@ -243,7 +257,7 @@ def test_jit_features_equal_extract(features):
         ids = [tid for tid, (_, frames) in tracks.items() if f in frames]
         if not ids:
             continue
-        kp = np.stack([tracks[t][0].keypoints[f] for t in ids])
+        kp = frame_keypoints(tracks, ids, f)
         bx = np.stack([tracks[t][0].boxes[f] for t in ids])
         first = np.array([f == tracks[t][1][0] for t in ids])
         rows = fs.step(kp, bx, first, np.array([slot[t] for t in ids]))
