@@ -26,13 +26,15 @@ from pedstate.errors import InputError
 from pedstate.features import pose
 from pedstate.features.box import DIM as BOX_DIM
 from pedstate.features.box import box_features
+from pedstate.features.drift import DIM as DRIFT_DIM
+from pedstate.features.drift import drift_features
 from pedstate.features.scale import DIM as SCALE_DIM
 from pedstate.features.scale import scale_features
 from pedstate.tracks.track import Track
 
-GROUPS = ("position", "distance", "angle", "angle_dynamic", "box", "scale", "relative", "relative_distance")
+GROUPS = ("position", "distance", "angle", "angle_dynamic", "box", "scale", "relative", "relative_distance", "drift")
 PAPER_GROUPS = GROUPS[:4]  # the paper's four: the default
-POSE_GROUPS = (*PAPER_GROUPS, "scale", "relative", "relative_distance")  # the groups that read keypoints
+POSE_GROUPS = (*PAPER_GROUPS, "scale", "relative", "relative_distance", "drift")  # the groups that read keypoints
 ALPHA = 1.0 / 30  # the running pose's weight per frame: about a second's memory at 30 fps
 
 
@@ -84,7 +86,7 @@ class FeatureConfig:
 
 def group_dims(cfg: FeatureConfig) -> dict[str, int]:
     dims = {"position": 20, "distance": 24 if cfg.dynamic else 12, "angle": 32,
-            "angle_dynamic": 16, "box": BOX_DIM, "scale": SCALE_DIM, "relative": 20, "relative_distance": 12}
+            "angle_dynamic": 16, "box": BOX_DIM, "scale": SCALE_DIM, "relative": 20, "relative_distance": 12, "drift": DRIFT_DIM}
     return {g: dims[g] for g in cfg.groups}
 
 
@@ -118,6 +120,9 @@ def extract_many(tracks: list[Track], cfg: FeatureConfig, block: int = 4096) -> 
             if "scale" in cfg.groups:
                 valid = (t.keypoints[..., 2] >= cfg.conf_threshold) & t.pose_mask[:, None]
                 feats["scale"] = scale_features(t.keypoints, valid)
+            if "drift" in cfg.groups:
+                valid = (t.keypoints[..., 2] >= cfg.conf_threshold) & t.pose_mask[:, None]
+                feats["drift"] = drift_features(t.keypoints, valid, t.image_width)
             if "relative" in cfg.groups:
                 feats["relative"] = running_deviation(feats["_position"])
             if "relative_distance" in cfg.groups:

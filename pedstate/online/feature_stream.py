@@ -19,6 +19,7 @@ import numpy as np
 
 from pedstate.features import FeatureConfig, pose
 from pedstate.features.box import BoxStream
+from pedstate.features.drift import DriftStream
 from pedstate.features.groups import ALPHA, POSE_GROUPS, group_dims
 from pedstate.features.scale import ScaleStream
 from pedstate.online import kernels, pose_kernel
@@ -50,6 +51,7 @@ class FeatureStream:
         # The box group reads image position (distance to the frame's sides): the camera's width.
         self.box = BoxStream(capacity, image_width=image_width) if "box" in self.groups else None
         self.scale = ScaleStream(capacity) if "scale" in self.groups else None
+        self.drift = DriftStream(capacity, image_width) if "drift" in self.groups else None
         self.ema = np.zeros((0, pose_kernel.NEMA), np.float64)  # the relative groups' running means, per slot
         self.capacity = 0
         self.prev = {k: np.zeros((0, d), np.float32) for k, d in (("dist", 12), ("ang", 16))}
@@ -83,6 +85,8 @@ class FeatureStream:
             self.box.resize(n)
         if self.scale is not None:
             self.scale.resize(n)
+        if self.drift is not None:
+            self.drift.resize(n)
         self.capacity = n
 
     def step(self, keypoints: np.ndarray | None, boxes: np.ndarray | None, new: np.ndarray, slots: np.ndarray,
@@ -117,6 +121,8 @@ class FeatureStream:
             rows["box"] = self.box.step(boxes, new, slots, ego).T
         if self.scale is not None:
             rows["scale"] = self.scale.step(keypoints, v.T, new, slots).T
+        if self.drift is not None:
+            rows["drift"] = self.drift.step(keypoints, v.T, new, slots).T
         out = np.concatenate([rows[g] for g in self.groups]).T
         return np.ascontiguousarray(out, np.float32)
 
