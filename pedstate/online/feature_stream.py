@@ -10,7 +10,8 @@ groups keep each slot's running mean of their values (``ema``). The parity tests
 each other. Box features come from ``BoxStream``.
 
 ``jit=True`` (the fast backend, numba) computes the pose groups in one compiled pass over the N
-rows (``pose_kernel.step``) instead of ~100 NumPy calls, into a reused buffer.
+rows (``pose_kernel.step``) instead of ~100 NumPy calls, into a reused buffer; the scale and drift
+groups' few differences per row come from their streams into its rows after it.
 """
 
 from __future__ import annotations
@@ -64,7 +65,8 @@ class FeatureStream:
                                   starts.get("angle", -1), starts.get("angle_dynamic", -1), starts.get("box", -1),
                                   ends[-1], starts.get("relative", -1), starts.get("relative_distance", -1)], np.int64)
             self.out_t = np.zeros((int(ends[-1]), 0), np.float32)  # the kernel's output, transposed
-            self.scale_rows = slice(starts.get("scale", 0), starts.get("scale", 0) + self.dims.get("scale", 0))
+            self.scale_rows, self.drift_rows = (slice(starts.get(g, 0), starts.get(g, 0) + self.dims.get(g, 0))
+                                                for g in ("scale", "drift"))
         self.resize(capacity)
         if jit:  # numba compiles on the first call: now, not on the first frame
             self._kernel(np.zeros((0, 17, 3), np.float32), np.zeros((0, 0), np.float32), np.zeros(0, np.int64),
@@ -130,9 +132,12 @@ class FeatureStream:
         kp = np.zeros((0, 17, 3), np.float32) if keypoints is None else np.ascontiguousarray(keypoints, np.float32)
         box = self.box.step(boxes, new, slots, ego) if self.box is not None else np.zeros((0, 0), np.float32)
         self._kernel(kp, box, np.asarray(slots, np.int64), np.asarray(new, bool))
-        if self.scale is not None:  # not in the compiled pass: three differences per row
+        if self.scale is not None or self.drift is not None:  # not in the compiled pass: a few differences per row
             valid = kp[..., 2] >= self.cfg.conf_threshold
+        if self.scale is not None:
             self.out_t[self.scale_rows, :len(new)] = self.scale.step(kp, valid, new, slots).T
+        if self.drift is not None:
+            self.out_t[self.drift_rows, :len(new)] = self.drift.step(kp, valid, new, slots).T
         return self.out_t[:, :len(new)].T  # (N, D), Fortran order: BLAS reads it without a copy
 
     def _kernel(self, kp, box, slots, new) -> None:

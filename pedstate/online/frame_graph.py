@@ -5,6 +5,7 @@ Inputs (N tracks, N dynamic; only those the groups read are graph inputs):
   keypoints  (N, 17, 3) float32  COCO-17 x, y, confidence (finite; a missing joint has confidence 0)
   boxes      (N, 4) float32      xyxy (the box group)
   ego        (N,) int64          ego-vehicle state codes, -1 unknown (the box group)
+  image_width (1,) float64       the camera image's width in pixels (the box and drift groups)
   state      (N, S) float32      the recurrent state (``step.StepModule``'s layout)
   history    (N, K) float64      the feature history (``history_layout``)
 Outputs: p_walking (N,), state_out (N, S), history_out (N, K).
@@ -14,8 +15,8 @@ keeps the two ``*_out`` rows for the track's next frame (a frame where the track
 nothing and changes nothing). So every track's carried state is two plain arrays and the "is this
 a new track" flag is the zero row itself: every validity flag and frame counter in the history is
 0 there (the relative groups' running means start at their first frame's values, where their
-frame count is 0). Features are computed as ``features.pose`` (float32), ``features.scale`` and
-``features.box`` (float64) compute them; the parity tests hold the graph to ``OnlineEstimator``.
+frame count is 0). Features are computed as ``features.pose`` (float32), ``features.scale``,
+``features.drift`` and ``features.box`` (float64) compute them; the parity tests hold the graph to ``OnlineEstimator``.
 
 Example:
     >>> from pedstate.features import FeatureConfig, group_dims
@@ -37,14 +38,14 @@ import warnings
 import torch
 from torch import nn
 
-from pedstate.features import FeatureConfig, box, pose, scale
+from pedstate.features import FeatureConfig, box, drift, pose, scale
 from pedstate.features.groups import ALPHA, group_dims
 from pedstate.online.step import fold_weights, state_size
 from pedstate.tracks.keypoints import J, NUM_JOINTS
 
 PI = math.pi
 POSE_PARTS = ("distance_prev", "distance_prev_ok", "angle_prev", "angle_prev_ok")  # float32 values, first in the row
-L_SCALE = max(scale.LAGS) + 1  # forward-filled log lengths kept: this frame and the 30 before
+L_SCALE = max(scale.LAGS) + 1  # forward-filled log lengths kept: this frame and the 30 before (drift: the same)
 # each relative group's values, in the order the pose block holds them (distance, then position)
 RELATIVE = {"relative_distance": "distance", "relative": "position"}
 
@@ -61,7 +62,8 @@ def history_layout(cfg: FeatureConfig, groups: list[str]) -> list[tuple[str, int
     computes them in one block each (``angle_prev``: the 12 raw angles, then the 4 differences
     of segment angles unwrapped; the dynamic group wraps the change). The relative groups keep
     their frame count and the running means of their values (float64), the 12 distances' then the
-    20 positions', one block as the pose block holds the values.
+    20 positions', one block as the pose block holds the values. Scale and drift keep their frame
+    count and their last 31 forward-filled signals with validity flags.
 
     >>> history_layout(FeatureConfig(groups=["angle_dynamic"]), ["angle_dynamic"])
     [('angle_prev', 0, 16), ('angle_prev_ok', 16, 32)]
@@ -74,6 +76,8 @@ def history_layout(cfg: FeatureConfig, groups: list[str]) -> list[tuple[str, int
     parts = values + flags
     if "scale" in groups:
         parts += [("scale_seen", 1), ("scale_log_length", L_SCALE), ("scale_ok", L_SCALE)]
+    if "drift" in groups:  # x, y, log length of the body's centre, k frames back at 3k, 3k + 1, 3k + 2
+        parts += [("drift_seen", 1), ("drift_signals", 3 * L_SCALE), ("drift_ok", L_SCALE)]
     relative = [g for g in RELATIVE if g in groups]
     if relative:
         parts += [("relative_seen", 1), ("relative_mean", sum(group_dims(cfg)[g] for g in relative))]
@@ -271,10 +275,10 @@ class FrameStep(nn.Module):
                              f"{self.groups} of {cfg}")
         self.cols = PoseColumns(cfg, self.groups)
         offset = dict(zip(self.groups, torch.cumsum(torch.tensor([0, *[dims[g] for g in self.groups]]), 0).tolist()))
-        # the input's columns: the pose block, its dynamic columns, scale and box in the groups' order,
-        # then the relative groups (one block: their values lie side by side in the pose block)
+        # the input's columns: the pose block, its dynamic columns, scale, drift and box in the groups'
+        # order, then the relative groups (one block: their values lie side by side in the pose block)
         self.relative = [g for g in RELATIVE if g in self.groups]
-        self.tail = [g for g in self.groups if g in ("scale", "box")] + ["relative"] * bool(self.relative)
+        self.tail = [g for g in self.groups if g in ("scale", "drift", "box")] + ["relative"] * bool(self.relative)
         rows = self.cols.rows + self.cols.dynamic_rows + [offset[g] + i for g in self.tail if g != "relative"
                                                           for i in range(dims[g])]
         rows += [offset[g] + i for g in self.relative for i in range(dims[g])]
@@ -295,12 +299,20 @@ class FrameStep(nn.Module):
         self.register_buffer("P", P)
         self.register_buffer("one_half", torch.tensor([0.5]))
         self.register_buffer("lags", torch.tensor([list(map(float, scale.LAGS))], dtype=torch.float64))
-        S = torch.zeros(NUM_JOINTS * 3, 5, dtype=torch.float64)  # the scale group's differences (float64)
+        # the body segment's differences (float64), and the neck where drift needs the segment's midpoint
+        S = torch.zeros(NUM_JOINTS * 3, 7 if "drift" in self.groups else 5, dtype=torch.float64)
         ls, rs, la, ra = scale.SHOULDERS + scale.ANKLES
         for col, (ankle, c) in enumerate([(la, 0), (la, 1), (ra, 0), (ra, 1)]):
             S[3 * ankle + c, col], S[3 * ls + c, col], S[3 * rs + c, col] = 1.0, -0.5, -0.5
         S[3 * la + 1, 4], S[3 * ra + 1, 4] = 1.0, -1.0
+        if "drift" in self.groups:
+            S[3 * ls, 5], S[3 * rs, 5], S[3 * ls + 1, 6], S[3 * rs + 1, 6] = 0.5, 0.5, 0.5, 0.5
         self.register_buffer("S", S)
+        E = torch.zeros(len(scale.LAGS), 3 * len(scale.LAGS), dtype=torch.float64)  # each lag's span -> 3 span + c
+        for k in range(len(scale.LAGS)):
+            E[k, 3 * k:3 * k + 3] = 3.0
+        self.register_buffer("E", E)
+        self.register_buffer("coords", torch.tensor([0.0, 1.0, 2.0] * len(scale.LAGS), dtype=torch.float64))
         self.layout = history_layout(cfg, self.groups)
         self.slices = {name: (a, b) for name, a, b in self.layout}
         self.history_size = self.layout[-1][2] if self.layout else 0
@@ -311,9 +323,10 @@ class FrameStep(nn.Module):
     @property
     def inputs(self) -> list[str]:
         """The graph's input names, in order."""
-        pose_in = any(g != "box" for g in self.groups)
-        return [*(["keypoints"] if pose_in else []), *(["boxes", "ego", "image_width"] if "box" in self.groups else []),
-                "state", *(["history"] if self.history_size else [])]
+        pose_in, boxed = any(g != "box" for g in self.groups), "box" in self.groups
+        width = boxed or "drift" in self.groups  # the image's width: where the box and the drift group read it
+        return [*(["keypoints"] if pose_in else []), *(["boxes", "ego"] if boxed else []),
+                *(["image_width"] if width else []), "state", *(["history"] if self.history_size else [])]
 
     def _h(self, history, name):
         a, b = self.slices[name]
@@ -324,8 +337,12 @@ class FrameStep(nn.Module):
         vb = None
         if any(g != "box" for g in self.groups):
             vb = self._pose(keypoints, history, feats, new_hist)
-        if "scale" in self.groups:
-            self._scale(keypoints, vb, history, feats, new_hist)
+        if "scale" in self.groups or "drift" in self.groups:
+            body = self._body(keypoints, vb)
+            if "scale" in self.groups:
+                self._scale(*body[:2], history, feats, new_hist)
+            if "drift" in self.groups:
+                self._drift(*body, history, image_width, feats, new_hist)
         if self.relative:
             self._relative(feats["pose"], history, feats, new_hist)
         if "box" in self.groups:
@@ -386,15 +403,22 @@ class FrameStep(nn.Module):
         new_hist["pose"] = torch.cat([cur, ok["dynamic"]], dim=1).double()
         return vb2[:, :NUM_JOINTS]
 
-    def _scale(self, kp, vb, history, feats, new_hist):
+    def _body(self, kp, vb):
+        """The neck-to-lower-ankle segment (float64, as ``scale.log_body_length`` and
+        ``drift.body_centre``): whether it is seen, its log length, and with drift its midpoint."""
         n = kp.shape[0]
-        # one float64 product: left ankle - neck (x, y), right ankle - neck (x, y), left y - right y
-        dl, dr, dy = torch.split(kp.reshape(n, NUM_JOINTS * 3).double() @ self.S, [2, 2, 1], dim=1)
+        # one float64 product: left ankle - neck (x, y), right ankle - neck (x, y), left y - right y[, neck]
+        prod = kp.reshape(n, NUM_JOINTS * 3).double() @ self.S
+        dl, dr, dy, *neck = torch.split(prod, [2, 2, 1] + [2] * (prod.shape[1] > 5), dim=1)
         vls, vrs, vla, vra = torch.split(vb[:, list(scale.SHOULDERS + scale.ANKLES)], 1, dim=1)
         left_lower = vla & (~vra | (dy >= 0))  # argmax: the left one on ties
-        length = torch.linalg.vector_norm(torch.where(left_lower, dl, dr), dim=1, keepdim=True)
+        d = torch.where(left_lower, dl, dr)
+        length = torch.linalg.vector_norm(d, dim=1, keepdim=True)
         ok = vls & vrs & (vla | vra) & (length >= 1.0)
         lt = torch.log(torch.clamp(length, min=1.0))
+        return (ok, lt, neck[0] + 0.5 * d) if neck else (ok, lt)
+
+    def _scale(self, ok, lt, history, feats, new_hist):
         a, b = self.slices["scale_seen"][0], self.slices["scale_ok"][1]
         part = history if (a, b) == (0, self.history_size) else history[:, a:b]
         seen, v0, vals, _, o0, oks, _ = torch.split(part, [1, 1, L_SCALE - 2, 1, 1, L_SCALE - 2, 1], dim=1)
@@ -408,6 +432,27 @@ class FrameStep(nn.Module):
         r = torch.clamp((now - back) / torch.clamp(span, min=1.0) * scale.FPS, -scale.LIMIT, scale.LIMIT)
         feats["scale"] = torch.where(now_ok & back_ok, r, 0.0).to(torch.float32)
         new_hist["scale_seen"], new_hist["scale_log_length"], new_hist["scale_ok"] = seen + 1, vals, oks
+
+    def _drift(self, ok, lt, mid, history, image_width, feats, new_hist):
+        """``drift.DriftStream``'s step: the centre's image velocity less the car's forward flow about
+        (W / 2, HORIZON W), per body length a second, over each lag (float64)."""
+        n = lt.shape[0]
+        W = image_width.double().reshape(1, 1)
+        centre = torch.cat([0.5 * W, drift.HORIZON * W], dim=1)
+        seen, sig, oks = (self._h(history, name) for name in ("drift_seen", "drift_signals", "drift_ok"))
+        now_ok = ok | (oks[:, :1] > 0)
+        now = torch.where(ok, torch.cat([mid, lt], dim=1), sig[:, :3])  # carried forward where not seen
+        sig = torch.cat([now, sig[:, :3 * (L_SCALE - 1)]], dim=1)  # 3k + c: k frames back
+        oks = torch.cat([now_ok.double(), oks[:, :L_SCALE - 1]], dim=1)
+        span = torch.minimum(seen, self.lags)
+        back = torch.gather(sig, 1, torch.addmm(self.coords, span, self.E).long()).reshape(n, len(scale.LAGS), 3)
+        back_ok = torch.gather(oks, 1, span.long()) > 0
+        span, now = torch.clamp(span, min=1.0)[:, :, None], now[:, None]  # (n, lags, 1), (n, 1, 3)
+        v = (now[..., :2] - back[..., :2]) / span
+        flow = (now[..., :2] - centre) * ((now[..., 2:] - back[..., 2:]) / span)
+        r = torch.clamp((v - flow) / torch.exp(now[..., 2:]) * scale.FPS, -scale.LIMIT, scale.LIMIT)
+        feats["drift"] = torch.where((now_ok & back_ok)[:, :, None], r, 0.0).reshape(n, drift.DIM).to(torch.float32)
+        new_hist["drift_seen"], new_hist["drift_signals"], new_hist["drift_ok"] = seen + 1, sig, oks
 
     def _relative(self, block, history, feats, new_hist):
         """The relative groups' values in the pose block minus their running means (float64, as

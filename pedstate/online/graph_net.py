@@ -31,7 +31,7 @@ class GraphNet:
         self.state_size = shapes["state"][1]
         self.history_size = shapes["history"][1] if "history" in shapes else 0
         self.outputs = ["p_walking", "state_out", "history_out"][:3 if self.history_size else 2]
-        self.pose, self.box = "keypoints" in shapes, "boxes" in shapes
+        self.pose, self.box, self.width = "keypoints" in shapes, "boxes" in shapes, "image_width" in shapes
         self._width = {}
 
     def run(self, keypoints, boxes, ego, state, history, image_width: float):
@@ -41,10 +41,12 @@ class GraphNet:
         feed = {"state": state}  # built per call from what the graph reads: it pays per run, not per input
         if self.pose:
             feed["keypoints"] = keypoints
-        if self.box:
+        if self.width:  # the box and drift groups read it
             if image_width not in self._width:
                 self._width[image_width] = np.array([image_width], np.float64)
-            feed["boxes"], feed["image_width"] = boxes, self._width[image_width]
+            feed["image_width"] = self._width[image_width]
+        if self.box:
+            feed["boxes"] = boxes
             feed["ego"] = np.full(len(state), -1, np.int64) if ego is None else np.asarray(ego, np.int64)
         if self.history_size:
             feed["history"] = history

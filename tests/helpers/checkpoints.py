@@ -22,6 +22,7 @@ CONFIGS = {
     "pose_scale": FeatureConfig(groups=["position", "distance", "angle", "angle_dynamic", "scale"]),
     "pose_relative": FeatureConfig(groups=["position", "distance", "angle", "angle_dynamic", "scale", "relative",
                                            "relative_distance"]),
+    "pose_drift": FeatureConfig(groups=["position", "distance", "angle", "angle_dynamic", "scale", "drift"]),
 }
 
 

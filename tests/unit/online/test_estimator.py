@@ -21,7 +21,8 @@ FRAMES = 60
 needs_numba = pytest.mark.skipif(not kernels.AVAILABLE, reason="the fast backend needs numba")
 BACKENDS = ["torch", "numpy", "onnx", "graph", pytest.param("fast", marks=needs_numba)]
 # and the relative groups without the values they follow (position, distance), out of the usual order
-STREAM_CONFIGS = {**CONFIGS, "relative_alone": FeatureConfig(groups=["relative_distance", "angle_dynamic", "relative"])}
+STREAM_CONFIGS = {**CONFIGS, "relative_alone": FeatureConfig(groups=["relative_distance", "angle_dynamic", "relative"]),
+                  "drift_alone": FeatureConfig(groups=["drift", "angle_dynamic"])}  # drift without scale, first
 
 
 def backend(net, name, cfg=None):
@@ -124,7 +125,7 @@ def test_backends_agree_on_two_layers(rnn):
 
 
 @pytest.mark.parametrize("rnn", ["gru", "lstm"])
-@pytest.mark.parametrize("features", ["pose_scale", "pose_relative"])
+@pytest.mark.parametrize("features", ["pose_scale", "pose_relative", "pose_drift"])
 def test_frame_graph_equals_the_estimator_on_two_layers(features, rnn):
     cfg = CONFIGS[features]
     net = make_net(cfg, rnn, num_layers=2, hidden_size=32)
@@ -137,7 +138,7 @@ def test_frame_graph_equals_the_estimator_on_two_layers(features, rnn):
 
 
 
-@pytest.mark.parametrize("features", ["pose_scale", "pose_relative"])
+@pytest.mark.parametrize("features", ["pose_scale", "pose_relative", "pose_drift"])
 def test_frame_graph_on_degenerate_poses(features):
     """Two valid joints on one pixel, every joint on one pixel, an all-zero pose (OpenPose's missing
     person), horizontal segments, coordinates and confidences out of range: the graph's atan2 is 0
@@ -157,6 +158,20 @@ def test_frame_graph_on_degenerate_poses(features):
         want, got = (e.update_arrays(f, np.arange(6), kp) for e in ests)
         assert np.isfinite(got).all()
         np.testing.assert_allclose(got, want, atol=1e-5)
+
+def test_drift_reads_the_image_width():
+    """The drift group's flow centre is (W / 2, HORIZON W): every backend takes the camera's width."""
+    cfg = CONFIGS["pose_drift"]
+    net = make_net(cfg, "gru")
+    tracks = scene()
+    names = ["numpy", "graph"] + (["fast"] if kernels.AVAILABLE else [])
+    got = {(name, w): stream(OnlineEstimator(backend(net, name, cfg), cfg, list(net.config.group_dims), max_age=10,
+                                             image_width=w), tracks) for name in names for w in (1280.0, 1920.0)}
+    flat = {k: np.array([p for g in v.values() for p in g.values()]) for k, v in got.items()}
+    for name in names[1:]:
+        np.testing.assert_allclose(flat[name, 1280.0], flat["numpy", 1280.0], atol=1e-5, err_msg=name)
+    assert np.abs(flat["numpy", 1280.0] - flat["numpy", 1920.0]).max() > 1e-3
+
 
 @needs_numba
 @pytest.mark.parametrize("rnn", ["gru", "lstm"])
@@ -239,7 +254,7 @@ def test_bad_calls_are_named():
 
 
 @needs_numba
-@pytest.mark.parametrize("features", ["all", "no_dynamic", "pose_box", "pose_relative", "relative_alone"])
+@pytest.mark.parametrize("features", ["all", "no_dynamic", "pose_box", "pose_relative", "relative_alone", "pose_drift"])
 def test_jit_features_equal_extract(features):
     """The compiled feature pass against ``features.extract`` (pose.py) on each track's observed frames."""
     from pedstate.online.feature_stream import FeatureStream

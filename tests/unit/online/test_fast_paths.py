@@ -16,7 +16,8 @@ from tests.helpers.tracks import make_track
 CONFIGS = [FeatureConfig(), FeatureConfig(groups=["position", "distance", "angle", "angle_dynamic", "box"]),
            FeatureConfig(groups=["distance", "angle"], dynamic=False),
            FeatureConfig(groups=["angle_dynamic", "box"], conf_threshold=0.6),
-           FeatureConfig(groups=["relative_distance", "scale", "relative"])]  # fmt: skip
+           FeatureConfig(groups=["relative_distance", "scale", "relative"]),
+           FeatureConfig(groups=["drift", "angle"])]  # fmt: skip
 
 
 def tracks():
