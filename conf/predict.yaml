@@ -18,7 +18,7 @@ max_gap: 12      # frames a linked track may go undetected and still continue
 min_similarity: 0.3  # 0.5 x IoU with the track's predicted box + 0.5 x keypoint similarity (OKS)
 min_length: 1    # linked tracks with fewer detections are dropped (1 keeps all; more is not online)
 max_age: 30      # the estimator drops a track unseen for more frames than this
-image_width: 1920  # the camera's image width in pixels (the box group reads position in the image)
+image_width: 1920  # the camera's image width in pixels (the box and drift groups read position in the image)
 threshold: 0.5   # state = walking where p_walking >= threshold
 # or a state that does not flicker: walking from p_walking >= enter, standing from p_walking < leave
 hysteresis: null # e.g. {enter: 0.7, leave: 0.3} (replaces threshold for the state column)

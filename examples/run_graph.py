@@ -112,7 +112,8 @@ def main(argv=None) -> int:
     ap.add_argument("--compare", help="a CSV of python -m pedstate.predict on the same clips: report the difference")
     ap.add_argument("--tolerance", type=float, default=1e-5, help="with --compare: the largest difference allowed")
     ap.add_argument("--max-age", type=int, default=30, help="frames a track may go unseen (predict's max_age)")
-    ap.add_argument("--image-width", type=float, default=1920.0, help="the camera image's width (the box group)")
+    ap.add_argument("--image-width", type=float, default=1920.0,
+                    help="the camera image's width (the box and drift groups)")
     args = ap.parse_args(argv)
     graph = FrameGraph(args.model, args.max_age, args.image_width)
     rows = {}

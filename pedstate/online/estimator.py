@@ -45,7 +45,7 @@ class OnlineEstimator:
         features: the feature configuration the network was trained with.
         groups: the network's group order (its input columns); defaults to ``features.groups``.
         max_age: frames a track may go unseen before it is dropped.
-        image_width: the camera image's width in pixels (the box group reads position in the image).
+        image_width: the camera image's width in pixels (the box and drift groups read position in the image).
         hysteresis: a ``Hysteresis``: keep each track's debounced state, read with ``walking(ids)``.
 
     Example:

@@ -308,11 +308,18 @@ class FrameStep(nn.Module):
         if "drift" in self.groups:
             S[3 * ls, 5], S[3 * rs, 5], S[3 * ls + 1, 6], S[3 * rs + 1, 6] = 0.5, 0.5, 0.5, 0.5
         self.register_buffer("S", S)
-        E = torch.zeros(len(scale.LAGS), 3 * len(scale.LAGS), dtype=torch.float64)  # each lag's span -> 3 span + c
-        for k in range(len(scale.LAGS)):
-            E[k, 3 * k:3 * k + 3] = 3.0
+        # the drift group's gather: lag k's span -> 3 span + c of its x, y (columns 2k, 2k + 1) and log length (6 + k)
+        nl = len(scale.LAGS)
+        E, pairs, xy = (torch.zeros(r, c, dtype=torch.float64) for r, c in ((nl, 3 * nl), (nl, 2 * nl), (3, 2 * nl)))
+        for k in range(nl):
+            E[k, [2 * k, 2 * k + 1, 2 * nl + k]] = 3.0
+            pairs[k, [2 * k, 2 * k + 1]] = 1.0  # a lag's value to its x and y columns
+        xy[0, 0::2], xy[1, 1::2] = 1.0, 1.0  # (x, y, log length) to each lag's x, y
         self.register_buffer("E", E)
-        self.register_buffer("coords", torch.tensor([0.0, 1.0, 2.0] * len(scale.LAGS), dtype=torch.float64))
+        self.register_buffer("coords", torch.tensor([0.0, 1.0] * nl + [2.0] * nl, dtype=torch.float64))
+        self.register_buffer("pairs", pairs)
+        self.register_buffer("xy", xy)
+        self.register_buffer("centre", torch.tensor([[0.5, drift.HORIZON] * nl], dtype=torch.float64))  # x W
         self.layout = history_layout(cfg, self.groups)
         self.slices = {name: (a, b) for name, a, b in self.layout}
         self.history_size = self.layout[-1][2] if self.layout else 0
@@ -436,22 +443,24 @@ class FrameStep(nn.Module):
     def _drift(self, ok, lt, mid, history, image_width, feats, new_hist):
         """``drift.DriftStream``'s step: the centre's image velocity less the car's forward flow about
         (W / 2, HORIZON W), per body length a second, over each lag (float64)."""
-        n = lt.shape[0]
         W = image_width.double().reshape(1, 1)
-        centre = torch.cat([0.5 * W, drift.HORIZON * W], dim=1)
-        seen, sig, oks = (self._h(history, name) for name in ("drift_seen", "drift_signals", "drift_ok"))
-        now_ok = ok | (oks[:, :1] > 0)
-        now = torch.where(ok, torch.cat([mid, lt], dim=1), sig[:, :3])  # carried forward where not seen
-        sig = torch.cat([now, sig[:, :3 * (L_SCALE - 1)]], dim=1)  # 3k + c: k frames back
-        oks = torch.cat([now_ok.double(), oks[:, :L_SCALE - 1]], dim=1)
+        a, b = self.slices["drift_seen"][0], self.slices["drift_ok"][1]
+        part = history if (a, b) == (0, self.history_size) else history[:, a:b]
+        seen, s0, sig, _, o0, oks, _ = torch.split(part, [1, 3, 3 * (L_SCALE - 2), 3, 1, L_SCALE - 2, 1], dim=1)
+        now_ok = ok | (o0 > 0)
+        now = torch.where(ok, torch.cat([mid, lt], dim=1), s0)  # carried forward where not seen
+        sig = torch.cat([now, s0, sig], dim=1)  # 3k + c: k frames back
+        oks = torch.cat([now_ok.double(), o0, oks], dim=1)
+        # 2D throughout (ONNX Runtime pays per node): each lag's x, y side by side, then the 3 log lengths
         span = torch.minimum(seen, self.lags)
-        back = torch.gather(sig, 1, torch.addmm(self.coords, span, self.E).long()).reshape(n, len(scale.LAGS), 3)
-        back_ok = torch.gather(oks, 1, span.long()) > 0
-        span, now = torch.clamp(span, min=1.0)[:, :, None], now[:, None]  # (n, lags, 1), (n, 1, 3)
-        v = (now[..., :2] - back[..., :2]) / span
-        flow = (now[..., :2] - centre) * ((now[..., 2:] - back[..., 2:]) / span)
-        r = torch.clamp((v - flow) / torch.exp(now[..., 2:]) * scale.FPS, -scale.LIMIT, scale.LIMIT)
-        feats["drift"] = torch.where((now_ok & back_ok)[:, :, None], r, 0.0).reshape(n, drift.DIM).to(torch.float32)
+        back_xy, back_lt = torch.split(torch.gather(sig, 1, torch.addmm(self.coords, span, self.E).long()), [6, 3], dim=1)
+        back_ok = (torch.gather(oks, 1, span.long()) @ self.pairs > 0) & now_ok
+        span = torch.clamp(span, min=1.0)
+        now_xy, now_lt = now @ self.xy, now[:, 2:]
+        v = (now_xy - back_xy) / (span @ self.pairs)
+        flow = (now_xy - W * self.centre) * (((now_lt - back_lt) / span) @ self.pairs)
+        r = torch.clamp((v - flow) / torch.exp(now_lt) * scale.FPS, -scale.LIMIT, scale.LIMIT)
+        feats["drift"] = torch.where(back_ok, r, 0.0).to(torch.float32)
         new_hist["drift_seen"], new_hist["drift_signals"], new_hist["drift_ok"] = seen + 1, sig, oks
 
     def _relative(self, block, history, feats, new_hist):

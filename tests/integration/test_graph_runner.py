@@ -29,14 +29,14 @@ def run_runner(model, clips, reference):
     return proc.stdout
 
 
-@pytest.mark.parametrize("model", ["shipped", "pose_box"])
+@pytest.mark.parametrize("model", ["shipped", "pose_box", "pose_drift"])
 def test_runner_reproduces_predict(model, tmp_path):
     clip = write_alphapose(tmp_path / "clip.json", people())
     if model == "shipped":
         onnx = pretrained_export()
-    else:  # the box group too: boxes, ego and image width are graph inputs
+    else:  # the box group: boxes, ego and image width are graph inputs; the drift group: the image width
         onnx = tmp_path / "deploy" / "model.onnx"
-        export(save_checkpoint(tmp_path / "last.ckpt", CONFIGS["pose_box"], rnn="lstm"), onnx)
+        export(save_checkpoint(tmp_path / "last.ckpt", CONFIGS[model], rnn="lstm"), onnx)
     predict_files(config(onnx, clip, tmp_path / "preds.csv"))
     out = run_runner(onnx, [clip], tmp_path / "preds.csv")
     assert "over 65 rows" in out  # 40 + 25 frames of the two tracks
