@@ -35,9 +35,9 @@ SHOULDERS = [J["l_shoulder"], J["r_shoulder"]]
 ANKLES = [J["l_ankle"], J["r_ankle"]]
 
 
-def log_body_length(kp: np.ndarray, valid: np.ndarray) -> np.ndarray:
-    """(N, 17, 3), (N, 17) -> (N,) log length from the neck to the lower ankle (the stance foot) in
-    pixels, NaN where the shoulders or both ankles are not seen."""
+def body_segment(kp: np.ndarray, valid: np.ndarray) -> tuple[np.ndarray, np.ndarray, np.ndarray, np.ndarray]:
+    """(N, 17, 3), (N, 17) -> the neck (N, 2), the lower ankle (the stance foot) (N, 2), the length
+    between them in pixels (N,), and whether the shoulders and an ankle are seen (N,) bool; float64."""
     kp = kp.astype(np.float64)
     neck = 0.5 * (kp[:, SHOULDERS[0], :2] + kp[:, SHOULDERS[1], :2])
     ank_ok = valid[:, ANKLES]
@@ -45,7 +45,14 @@ def log_body_length(kp: np.ndarray, valid: np.ndarray) -> np.ndarray:
     lower = np.take_along_axis(kp[:, ANKLES, :2], ank_y.argmax(1)[:, None, None], 1)[:, 0]
     length = np.hypot(*(lower - neck).T)
     ok = valid[:, SHOULDERS].all(axis=1) & ank_ok.any(axis=1) & (length >= 1.0)
-    return np.where(ok, np.log(np.maximum(length, 1.0)), np.nan)
+    return neck, lower, length, ok
+
+
+def log_body_length(kp: np.ndarray, valid: np.ndarray) -> np.ndarray:
+    """(N, 17, 3), (N, 17) -> (N, 1) log length from the neck to the lower ankle in pixels, NaN where
+    the shoulders or both ankles are not seen."""
+    _, _, length, ok = body_segment(kp, valid)
+    return np.where(ok, np.log(np.maximum(length, 1.0)), np.nan)[:, None]
 
 
 def _rates(now: np.ndarray, back: np.ndarray, span: np.ndarray) -> np.ndarray:
@@ -53,49 +60,62 @@ def _rates(now: np.ndarray, back: np.ndarray, span: np.ndarray) -> np.ndarray:
     return np.where(np.isfinite(r), r, 0.0).astype(np.float32)
 
 
-def scale_features(kp: np.ndarray, valid: np.ndarray) -> np.ndarray:
-    """(T, 17, 3) keypoints and (T, 17) validity of one track -> (T, 3) float32."""
-    lt = log_body_length(kp, valid)
-    T = len(lt)
-    seen = np.where(np.isfinite(lt), np.arange(T), -1)
-    last = np.maximum.accumulate(seen)  # causal forward fill
-    filled = np.where(last >= 0, lt[np.maximum(last, 0)], np.nan)
+def lagged(s: np.ndarray, rates, width: int) -> np.ndarray:
+    """(T, C) signal of one track, NaN where not seen -> (T, width x len(LAGS)): ``rates(now, back,
+    span)`` of the forward-filled signal over each lag (as far back as the track goes)."""
+    T = len(s)
+    seen = np.where(np.isfinite(s[:, 0]), np.arange(T), -1)
+    last = np.maximum.accumulate(seen) if T else seen  # causal forward fill
+    filled = np.where((last >= 0)[:, None], s[np.maximum(last, 0)], np.nan)
     t = np.arange(T)
-    out = np.zeros((T, DIM), np.float32)
+    out = np.zeros((T, width * len(LAGS)), np.float32)
     for k, lag in enumerate(LAGS):
         back = np.maximum(t - lag, 0)
-        out[:, k] = _rates(filled, filled[back], t - back)
+        out[:, width * k:width * (k + 1)] = rates(filled, filled[back], (t - back)[:, None])
     return out
 
 
-class ScaleStream:
-    """``scale_features`` one frame at a time for slots of tracks: each slot keeps its last
-    max(LAGS) + 1 forward-filled log lengths and its frame count."""
+def scale_features(kp: np.ndarray, valid: np.ndarray) -> np.ndarray:
+    """(T, 17, 3) keypoints and (T, 17) validity of one track -> (T, 3) float32."""
+    return lagged(log_body_length(kp, valid), _rates, 1)
 
-    def __init__(self, capacity: int = 0):
-        self.hist = np.full((0, max(LAGS) + 1), np.nan)
+
+class LagStream:
+    """``lagged`` one frame at a time for slots of tracks: each slot keeps its signal's last
+    max(LAGS) + 1 forward-filled values and its frame count."""
+
+    def __init__(self, signal, rates, channels: int, width: int, capacity: int = 0):
+        self.signal, self.rates, self.width = signal, rates, width
+        self.hist = np.full((0, max(LAGS) + 1, channels), np.nan)
         self.seen = np.zeros(0, np.int64)
         self.resize(capacity)
 
     def resize(self, n: int) -> None:
         if n > len(self.seen):
-            self.hist = np.concatenate([self.hist, np.full((n - len(self.hist), self.hist.shape[1]), np.nan)])
+            self.hist = np.concatenate([self.hist, np.full((n - len(self.hist), *self.hist.shape[1:]), np.nan)])
             self.seen = np.concatenate([self.seen, np.zeros(n - len(self.seen), np.int64)])
 
     def step(self, kp: np.ndarray, valid: np.ndarray, new: np.ndarray, slots: np.ndarray) -> np.ndarray:
-        """kp (N, 17, 3), valid (N, 17), new (N,) bool, slots (N,) -> (N, 3) float32."""
-        lt = log_body_length(kp, valid)
+        """kp (N, 17, 3), valid (N, 17), new (N,) bool, slots (N,) -> (N, width x len(LAGS)) float32."""
+        s = self.signal(kp, valid)
         n, L = len(slots), self.hist.shape[1]
         rows = np.arange(n)
         seen = np.where(new, 0, self.seen[slots])
         hist = self.hist[slots]
         hist[new] = np.nan
         prev = hist[rows, (seen - 1) % L]  # NaN for a new track: nothing seen yet
-        now = np.where(np.isfinite(lt), lt, prev)
+        now = np.where(np.isfinite(s[:, :1]), s, prev)
         hist[rows, seen % L] = now
-        out = np.zeros((n, DIM), np.float32)
+        out = np.zeros((n, self.width * len(LAGS)), np.float32)
         for k, lag in enumerate(LAGS):
             span = np.minimum(seen, lag)
-            out[:, k] = _rates(now, hist[rows, (seen - span) % L], span)
+            out[:, self.width * k:self.width * (k + 1)] = self.rates(now, hist[rows, (seen - span) % L], span[:, None])
         self.hist[slots], self.seen[slots] = hist, seen + 1
         return out
+
+
+class ScaleStream(LagStream):
+    """``scale_features`` one frame at a time for slots of tracks."""
+
+    def __init__(self, capacity: int = 0):
+        super().__init__(log_body_length, _rates, 1, 1, capacity)
