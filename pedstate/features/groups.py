@@ -90,7 +90,8 @@ class FeatureConfig:
 
 def group_dims(cfg: FeatureConfig) -> dict[str, int]:
     dims = {"position": 20, "distance": 24 if cfg.dynamic else 12, "angle": 32,
-            "angle_dynamic": 16, "box": BOX_DIM, "scale": SCALE_DIM, "relative": 20, "relative_distance": 12, "drift": DRIFT_DIM}
+            "angle_dynamic": 16, "box": BOX_DIM, "scale": SCALE_DIM, "relative": 20, "relative_distance": 12,
+            "drift": DRIFT_DIM}
     return {g: dims[g] for g in cfg.groups}
 
 

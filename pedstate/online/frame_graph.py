@@ -16,7 +16,8 @@ nothing and changes nothing). So every track's carried state is two plain arrays
 a new track" flag is the zero row itself: every validity flag and frame counter in the history is
 0 there (the relative groups' running means start at their first frame's values, where their
 frame count is 0). Features are computed as ``features.pose`` (float32), ``features.scale``,
-``features.drift`` and ``features.box`` (float64) compute them; the parity tests hold the graph to ``OnlineEstimator``.
+``features.drift`` and ``features.box`` (float64) compute them; the parity tests hold the graph to
+``OnlineEstimator``.
 
 Example:
     >>> from pedstate.features import FeatureConfig, group_dims
@@ -305,10 +306,20 @@ class FrameStep(nn.Module):
         for col, (ankle, c) in enumerate([(la, 0), (la, 1), (ra, 0), (ra, 1)]):
             S[3 * ankle + c, col], S[3 * ls + c, col], S[3 * rs + c, col] = 1.0, -0.5, -0.5
         S[3 * la + 1, 4], S[3 * ra + 1, 4] = 1.0, -1.0
+        self.register_buffer("S", S)
         if "drift" in self.groups:
             S[3 * ls, 5], S[3 * rs, 5], S[3 * ls + 1, 6], S[3 * rs + 1, 6] = 0.5, 0.5, 0.5, 0.5
-        self.register_buffer("S", S)
-        # the drift group's gather: lag k's span -> 3 span + c of its x, y (columns 2k, 2k + 1) and log length (6 + k)
+            self._drift_constants()
+        self.layout = history_layout(cfg, self.groups)
+        self.slices = {name: (a, b) for name, a, b in self.layout}
+        self.history_size = self.layout[-1][2] if self.layout else 0
+        self.state_size = state_size(net.hparams())
+        self.thr = float(cfg.conf_threshold)
+        self.eval()
+
+    def _drift_constants(self):
+        """The drift group's gather (lag k's span -> 3 span + c: its x, y in columns 2k, 2k + 1, its
+        log length in 2 lags + k) and the 0/1 matrices that spread values to those x, y columns."""
         nl = len(scale.LAGS)
         E, pairs, xy = (torch.zeros(r, c, dtype=torch.float64) for r, c in ((nl, 3 * nl), (nl, 2 * nl), (3, 2 * nl)))
         for k in range(nl):
@@ -320,12 +331,6 @@ class FrameStep(nn.Module):
         self.register_buffer("pairs", pairs)
         self.register_buffer("xy", xy)
         self.register_buffer("centre", torch.tensor([[0.5, drift.HORIZON] * nl], dtype=torch.float64))  # x W
-        self.layout = history_layout(cfg, self.groups)
-        self.slices = {name: (a, b) for name, a, b in self.layout}
-        self.history_size = self.layout[-1][2] if self.layout else 0
-        self.state_size = state_size(net.hparams())
-        self.thr = float(cfg.conf_threshold)
-        self.eval()
 
     @property
     def inputs(self) -> list[str]:
@@ -453,7 +458,8 @@ class FrameStep(nn.Module):
         oks = torch.cat([now_ok.double(), o0, oks], dim=1)
         # 2D throughout (ONNX Runtime pays per node): each lag's x, y side by side, then the 3 log lengths
         span = torch.minimum(seen, self.lags)
-        back_xy, back_lt = torch.split(torch.gather(sig, 1, torch.addmm(self.coords, span, self.E).long()), [6, 3], dim=1)
+        back = torch.gather(sig, 1, torch.addmm(self.coords, span, self.E).long())
+        back_xy, back_lt = torch.split(back, [2 * len(scale.LAGS), len(scale.LAGS)], dim=1)
         back_ok = (torch.gather(oks, 1, span.long()) @ self.pairs > 0) & now_ok
         span = torch.clamp(span, min=1.0)
         now_xy, now_lt = now @ self.xy, now[:, 2:]
