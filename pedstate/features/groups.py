@@ -36,10 +36,21 @@ from pedstate.features.scale import DIM as SCALE_DIM
 from pedstate.features.scale import scale_features
 from pedstate.tracks.track import Track
 
-GROUPS = ("position", "distance", "angle", "angle_dynamic", "box", "scale", "relative", "relative_distance", "drift")
+GROUPS = ("position", "distance", "angle", "angle_dynamic", "box", "scale", "relative", "relative_distance", "drift",
+          "age")
 PAPER_GROUPS = GROUPS[:4]  # the paper's four: the default
 POSE_GROUPS = (*PAPER_GROUPS, "scale", "relative", "relative_distance", "drift")  # the groups that read keypoints
 ALPHA = 1.0 / 30  # the running pose's weight per frame: about a second's memory at 30 fps
+
+
+AGE = 30  # frames: how long a track is young
+
+
+def track_age(T: int, seen: np.ndarray | None = None) -> np.ndarray:
+    """(T, 2): [a first frame (1, else 0), min(frames since the track's first, AGE) / AGE]: zero
+    time differences at a track's start mean no history, not a still body."""
+    t = np.arange(T) if seen is None else seen
+    return np.column_stack([t == 0, np.minimum(t, AGE) / AGE]).astype(np.float32)
 
 
 def running_deviation(x: np.ndarray) -> np.ndarray:
@@ -91,7 +102,7 @@ class FeatureConfig:
 def group_dims(cfg: FeatureConfig) -> dict[str, int]:
     dims = {"position": 20, "distance": 24 if cfg.dynamic else 12, "angle": 32,
             "angle_dynamic": 16, "box": BOX_DIM, "scale": SCALE_DIM, "relative": 20, "relative_distance": 12,
-            "drift": DRIFT_DIM}
+            "drift": DRIFT_DIM, "age": 2}
     return {g: dims[g] for g in cfg.groups}
 
 
@@ -128,6 +139,8 @@ def extract_many(tracks: list[Track], cfg: FeatureConfig, block: int = 4096) -> 
             if "drift" in cfg.groups:
                 valid = (t.keypoints[..., 2] >= cfg.conf_threshold) & t.pose_mask[:, None]
                 feats["drift"] = drift_features(t.keypoints, valid, t.image_width)
+            if "age" in cfg.groups:
+                feats["age"] = track_age(len(t))
             if "relative" in cfg.groups:
                 feats["relative"] = running_deviation(feats["_position"])
             if "relative_distance" in cfg.groups:

@@ -55,6 +55,7 @@ class FeatureStream:
         self.drift = DriftStream(capacity, image_width) if "drift" in self.groups else None
         self.ema = np.zeros((0, pose_kernel.NEMA), np.float64)  # the relative groups' running means, per slot
         self.capacity = 0
+        self.age = np.zeros(0, np.int64)
         self.prev = {k: np.zeros((0, d), np.float32) for k, d in (("dist", 12), ("ang", 16))}
         self.prev_ok = {k: np.zeros((0, d), bool) for k, d in (("dist", 12), ("ang", 16))}
         if jit:
@@ -80,6 +81,7 @@ class FeatureStream:
         self.prev = {k: grow(a) for k, a in self.prev.items()}
         self.prev_ok = {k: grow(a) for k, a in self.prev_ok.items()}
         self.ema = grow(self.ema)
+        self.age = np.concatenate([self.age, np.zeros(n - len(self.age), np.int64)])
         if self.jit:
             self.prev_jit = np.concatenate([self.prev_jit, np.full((n - len(self.prev_jit), pose_kernel.NPREV), np.nan)])
             self.out_t = np.zeros((len(self.out_t), n), np.float32)
@@ -125,6 +127,12 @@ class FeatureStream:
             rows["scale"] = self.scale.step(keypoints, v.T, new, slots).T
         if self.drift is not None:
             rows["drift"] = self.drift.step(keypoints, v.T, new, slots).T
+        if "age" in self.dims:
+            from pedstate.features.groups import track_age
+
+            seen = np.where(new, 0, self.age[slots] + 1)
+            self.age[slots] = seen
+            rows["age"] = track_age(len(new), seen).T
         out = np.concatenate([rows[g] for g in self.groups]).T
         return np.ascontiguousarray(out, np.float32)
 
