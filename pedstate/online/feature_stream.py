@@ -11,7 +11,8 @@ each other. Box features come from ``BoxStream``.
 
 ``jit=True`` (the fast backend, numba) computes the pose groups in one compiled pass over the N
 rows (``pose_kernel.step``) instead of ~100 NumPy calls, into a reused buffer; the scale and drift
-groups' few differences per row come from their streams into its rows after it.
+groups' few differences per row come from their streams into its rows after it, and the age
+group's two values from a per-slot frame count.
 """
 
 from __future__ import annotations
@@ -21,7 +22,7 @@ import numpy as np
 from pedstate.features import FeatureConfig, pose
 from pedstate.features.box import BoxStream
 from pedstate.features.drift import DriftStream
-from pedstate.features.groups import ALPHA, POSE_GROUPS, group_dims
+from pedstate.features.groups import ALPHA, POSE_GROUPS, group_dims, track_age
 from pedstate.features.scale import ScaleStream
 from pedstate.online import kernels, pose_kernel
 
@@ -55,7 +56,7 @@ class FeatureStream:
         self.drift = DriftStream(capacity, image_width) if "drift" in self.groups else None
         self.ema = np.zeros((0, pose_kernel.NEMA), np.float64)  # the relative groups' running means, per slot
         self.capacity = 0
-        self.age = np.zeros(0, np.int64)
+        self.seen = np.zeros(0, np.int64)  # the age group's frames since each slot's track began
         self.prev = {k: np.zeros((0, d), np.float32) for k, d in (("dist", 12), ("ang", 16))}
         self.prev_ok = {k: np.zeros((0, d), bool) for k, d in (("dist", 12), ("ang", 16))}
         if jit:
@@ -66,8 +67,8 @@ class FeatureStream:
                                   starts.get("angle", -1), starts.get("angle_dynamic", -1), starts.get("box", -1),
                                   ends[-1], starts.get("relative", -1), starts.get("relative_distance", -1)], np.int64)
             self.out_t = np.zeros((int(ends[-1]), 0), np.float32)  # the kernel's output, transposed
-            self.scale_rows, self.drift_rows = (slice(starts.get(g, 0), starts.get(g, 0) + self.dims.get(g, 0))
-                                                for g in ("scale", "drift"))
+            self.scale_rows, self.drift_rows, self.age_rows = (
+                slice(starts.get(g, 0), starts.get(g, 0) + self.dims.get(g, 0)) for g in ("scale", "drift", "age"))
         self.resize(capacity)
         if jit:  # numba compiles on the first call: now, not on the first frame
             self._kernel(np.zeros((0, 17, 3), np.float32), np.zeros((0, 0), np.float32), np.zeros(0, np.int64),
@@ -81,7 +82,7 @@ class FeatureStream:
         self.prev = {k: grow(a) for k, a in self.prev.items()}
         self.prev_ok = {k: grow(a) for k, a in self.prev_ok.items()}
         self.ema = grow(self.ema)
-        self.age = np.concatenate([self.age, np.zeros(n - len(self.age), np.int64)])
+        self.seen = np.concatenate([self.seen, np.zeros(n - len(self.seen), np.int64)])
         if self.jit:
             self.prev_jit = np.concatenate([self.prev_jit, np.full((n - len(self.prev_jit), pose_kernel.NPREV), np.nan)])
             self.out_t = np.zeros((len(self.out_t), n), np.float32)
@@ -128,11 +129,7 @@ class FeatureStream:
         if self.drift is not None:
             rows["drift"] = self.drift.step(keypoints, v.T, new, slots).T
         if "age" in self.dims:
-            from pedstate.features.groups import track_age
-
-            seen = np.where(new, 0, self.age[slots] + 1)
-            self.age[slots] = seen
-            rows["age"] = track_age(len(new), seen).T
+            rows["age"] = self._age(new, slots).T
         out = np.concatenate([rows[g] for g in self.groups]).T
         return np.ascontiguousarray(out, np.float32)
 
@@ -146,12 +143,20 @@ class FeatureStream:
             self.out_t[self.scale_rows, :len(new)] = self.scale.step(kp, valid, new, slots).T
         if self.drift is not None:
             self.out_t[self.drift_rows, :len(new)] = self.drift.step(kp, valid, new, slots).T
+        if "age" in self.dims:
+            self.out_t[self.age_rows, :len(new)] = self._age(new, slots).T
         return self.out_t[:, :len(new)].T  # (N, D), Fortran order: BLAS reads it without a copy
 
     def _kernel(self, kp, box, slots, new) -> None:
         # N <= capacity and slots < capacity (the estimator's slots): the kernel does not check bounds.
         pose_kernel.step(kp, box, slots, new, np.float32(self.cfg.conf_threshold), self.prev_jit, self.ema,
                          self.cols, self.out_t)
+
+    def _age(self, new, slots) -> np.ndarray:
+        """(N, 2) ``groups.track_age`` at each slot's count; a new track (a reused slot too) starts at 0."""
+        seen = np.where(new, 0, self.seen[slots] + 1)
+        self.seen[slots] = seen
+        return track_age(len(new), seen)
 
     def _deviation(self, x, cols, new, slots) -> np.ndarray:
         """(d, N) values minus their causal running mean (``groups.running_deviation`` one step at a

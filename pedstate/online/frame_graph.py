@@ -40,7 +40,7 @@ import torch
 from torch import nn
 
 from pedstate.features import FeatureConfig, box, drift, pose, scale
-from pedstate.features.groups import ALPHA, group_dims
+from pedstate.features.groups import AGE, ALPHA, POSE_GROUPS, group_dims
 from pedstate.online.step import fold_weights, state_size
 from pedstate.tracks.keypoints import J, NUM_JOINTS
 
@@ -64,7 +64,7 @@ def history_layout(cfg: FeatureConfig, groups: list[str]) -> list[tuple[str, int
     of segment angles unwrapped; the dynamic group wraps the change). The relative groups keep
     their frame count and the running means of their values (float64), the 12 distances' then the
     20 positions', one block as the pose block holds the values. Scale and drift keep their frame
-    count and their last 31 forward-filled signals with validity flags.
+    count and their last 31 forward-filled signals with validity flags; age its frame count.
 
     >>> history_layout(FeatureConfig(groups=["angle_dynamic"]), ["angle_dynamic"])
     [('angle_prev', 0, 16), ('angle_prev_ok', 16, 32)]
@@ -82,6 +82,8 @@ def history_layout(cfg: FeatureConfig, groups: list[str]) -> list[tuple[str, int
     relative = [g for g in RELATIVE if g in groups]
     if relative:
         parts += [("relative_seen", 1), ("relative_mean", sum(group_dims(cfg)[g] for g in relative))]
+    if "age" in groups:  # its own count: scale_seen and box_seen are there only with their groups
+        parts += [("age_seen", 1)]
     if "box" in groups:
         parts += [("box_seen", 1), ("box_previous", 5), ("box_signals", box.HIST * box.NUM_SIGNALS),
                   ("box_band_energy", box.ENERGY * 5 * len(box.BANDS))]
@@ -276,10 +278,10 @@ class FrameStep(nn.Module):
                              f"{self.groups} of {cfg}")
         self.cols = PoseColumns(cfg, self.groups)
         offset = dict(zip(self.groups, torch.cumsum(torch.tensor([0, *[dims[g] for g in self.groups]]), 0).tolist()))
-        # the input's columns: the pose block, its dynamic columns, scale, drift and box in the groups'
+        # the input's columns: the pose block, its dynamic columns, scale, drift, box and age in the groups'
         # order, then the relative groups (one block: their values lie side by side in the pose block)
         self.relative = [g for g in RELATIVE if g in self.groups]
-        self.tail = [g for g in self.groups if g in ("scale", "drift", "box")] + ["relative"] * bool(self.relative)
+        self.tail = [g for g in self.groups if g in ("scale", "drift", "box", "age")] + ["relative"] * bool(self.relative)
         rows = self.cols.rows + self.cols.dynamic_rows + [offset[g] + i for g in self.tail if g != "relative"
                                                           for i in range(dims[g])]
         rows += [offset[g] + i for g in self.relative for i in range(dims[g])]
@@ -335,7 +337,7 @@ class FrameStep(nn.Module):
     @property
     def inputs(self) -> list[str]:
         """The graph's input names, in order."""
-        pose_in, boxed = any(g != "box" for g in self.groups), "box" in self.groups
+        pose_in, boxed = any(g in POSE_GROUPS for g in self.groups), "box" in self.groups
         width = boxed or "drift" in self.groups  # the image's width: where the box and the drift group read it
         return [*(["keypoints"] if pose_in else []), *(["boxes", "ego"] if boxed else []),
                 *(["image_width"] if width else []), "state", *(["history"] if self.history_size else [])]
@@ -347,7 +349,7 @@ class FrameStep(nn.Module):
     def forward(self, keypoints, boxes, ego, state, history, image_width=None):
         feats, new_hist = {}, {}
         vb = None
-        if any(g != "box" for g in self.groups):
+        if any(g in POSE_GROUPS for g in self.groups):
             vb = self._pose(keypoints, history, feats, new_hist)
         if "scale" in self.groups or "drift" in self.groups:
             body = self._body(keypoints, vb)
@@ -359,6 +361,8 @@ class FrameStep(nn.Module):
             self._relative(feats["pose"], history, feats, new_hist)
         if "box" in self.groups:
             self._box(boxes, ego, history, image_width, feats, new_hist)
+        if "age" in self.groups:
+            self._age(history, feats, new_hist)
         x = torch.cat([feats[g] for g in (["pose"] if self.cols.width else []) + self.tail], dim=1)
         p, state_out = self.step(x, state)
         parts = [new_hist["pose"]] if self.cols.dynamic else []
@@ -479,6 +483,13 @@ class FrameStep(nn.Module):
         m = torch.where(seen > 0, m + ALPHA * (x - m), x)
         feats["relative"] = (x - m).to(torch.float32)
         new_hist["relative_seen"], new_hist["relative_mean"] = seen + 1, m
+
+    def _age(self, history, feats, new_hist):
+        """``groups.track_age``: a first frame (count 0), and the count up to ``AGE`` over ``AGE``."""
+        seen = self._h(history, "age_seen")
+        age = torch.cat([(seen == 0).double(), torch.clamp(seen, max=float(AGE)) / AGE], dim=1)
+        feats["age"] = age.to(torch.float32)
+        new_hist["age_seen"] = seen + 1
 
     def _box(self, boxes, ego, history, image_width, feats, new_hist):
         b = boxes.double()

@@ -23,6 +23,7 @@ CONFIGS = {
     "pose_relative": FeatureConfig(groups=["position", "distance", "angle", "angle_dynamic", "scale", "relative",
                                            "relative_distance"]),
     "pose_drift": FeatureConfig(groups=["position", "distance", "angle", "angle_dynamic", "scale", "drift"]),
+    "pose_age": FeatureConfig(groups=["position", "distance", "angle", "angle_dynamic", "scale", "age"]),
 }
 
 

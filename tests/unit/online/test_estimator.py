@@ -22,7 +22,8 @@ needs_numba = pytest.mark.skipif(not kernels.AVAILABLE, reason="the fast backend
 BACKENDS = ["torch", "numpy", "onnx", "graph", pytest.param("fast", marks=needs_numba)]
 # and the relative groups without the values they follow (position, distance), out of the usual order
 STREAM_CONFIGS = {**CONFIGS, "relative_alone": FeatureConfig(groups=["relative_distance", "angle_dynamic", "relative"]),
-                  "drift_alone": FeatureConfig(groups=["drift", "angle_dynamic"])}  # drift without scale, first
+                  "drift_alone": FeatureConfig(groups=["drift", "angle_dynamic"]),  # drift without scale, first
+                  "age_among": FeatureConfig(groups=["relative", "age", "angle_dynamic", "box"])}  # age between others
 
 
 def backend(net, name, cfg=None):
@@ -125,7 +126,7 @@ def test_backends_agree_on_two_layers(rnn):
 
 
 @pytest.mark.parametrize("rnn", ["gru", "lstm"])
-@pytest.mark.parametrize("features", ["pose_scale", "pose_relative", "pose_drift"])
+@pytest.mark.parametrize("features", ["pose_scale", "pose_relative", "pose_drift", "pose_age"])
 def test_frame_graph_equals_the_estimator_on_two_layers(features, rnn):
     cfg = CONFIGS[features]
     net = make_net(cfg, rnn, num_layers=2, hidden_size=32)
@@ -138,7 +139,7 @@ def test_frame_graph_equals_the_estimator_on_two_layers(features, rnn):
 
 
 
-@pytest.mark.parametrize("features", ["pose_scale", "pose_relative", "pose_drift"])
+@pytest.mark.parametrize("features", ["pose_scale", "pose_relative", "pose_drift", "pose_age"])
 def test_frame_graph_on_degenerate_poses(features):
     """Two valid joints on one pixel, every joint on one pixel, an all-zero pose (OpenPose's missing
     person), horizontal segments, coordinates and confidences out of range: the graph's atan2 is 0
@@ -254,7 +255,8 @@ def test_bad_calls_are_named():
 
 
 @needs_numba
-@pytest.mark.parametrize("features", ["all", "no_dynamic", "pose_box", "pose_relative", "relative_alone", "pose_drift"])
+@pytest.mark.parametrize("features", ["all", "no_dynamic", "pose_box", "pose_relative", "relative_alone", "pose_drift",
+                                      "pose_age", "age_among"])
 def test_jit_features_equal_extract(features):
     """The compiled feature pass against ``features.extract`` (pose.py) on each track's observed frames."""
     from pedstate.online.feature_stream import FeatureStream

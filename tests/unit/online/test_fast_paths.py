@@ -17,7 +17,8 @@ CONFIGS = [FeatureConfig(), FeatureConfig(groups=["position", "distance", "angle
            FeatureConfig(groups=["distance", "angle"], dynamic=False),
            FeatureConfig(groups=["angle_dynamic", "box"], conf_threshold=0.6),
            FeatureConfig(groups=["relative_distance", "scale", "relative"]),
-           FeatureConfig(groups=["drift", "angle"])]  # fmt: skip
+           FeatureConfig(groups=["drift", "angle"]),
+           FeatureConfig(groups=["age", "distance", "scale"])]  # fmt: skip
 
 
 def tracks():
