@@ -11,11 +11,13 @@ Embedding groups (each gets its own Linear -> BatchNorm -> tanh in the model):
   relative_distance  the 12 static distances minus their running mean        12
   drift          the body centre's image velocity less the car's forward flow,  6
                  per body length, x and y over 2/8/30 frames
+  age            a track's first frame (1, else 0), and min(frames since, AGE) / AGE  2
 The relative groups cancel what is static in a track (build, stance: an offset of the position
 and distance values) and keep the motion about it. A frame without a pose (or joints) has those
 values 0, and the mean takes them in like any other frame. Drift is motion across the image that
 needs no legs (a walker whose two legs a pose estimator draws on one still moves); the car's
-forward motion is removed, its turning is not, so it is evidence to weigh, not a verdict.
+forward motion is removed, its turning is not, so it is evidence to weigh, not a verdict. Age
+says a track has no history yet: its first frames' time differences are 0, not a still body.
 ``dynamic=False`` drops the time differences inside ``distance`` and the
 ``angle_dynamic`` group (the paper's "without dynamic" ablation).
 """

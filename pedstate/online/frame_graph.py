@@ -82,7 +82,7 @@ def history_layout(cfg: FeatureConfig, groups: list[str]) -> list[tuple[str, int
     relative = [g for g in RELATIVE if g in groups]
     if relative:
         parts += [("relative_seen", 1), ("relative_mean", sum(group_dims(cfg)[g] for g in relative))]
-    if "age" in groups:  # its own count: scale_seen and box_seen are there only with their groups
+    if "age" in groups:  # its own count: the other groups' counts are there only with those groups
         parts += [("age_seen", 1)]
     if "box" in groups:
         parts += [("box_seen", 1), ("box_previous", 5), ("box_signals", box.HIST * box.NUM_SIGNALS),
