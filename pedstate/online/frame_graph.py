@@ -281,7 +281,8 @@ class FrameStep(nn.Module):
         # the input's columns: the pose block, its dynamic columns, scale, drift, box and age in the groups'
         # order, then the relative groups (one block: their values lie side by side in the pose block)
         self.relative = [g for g in RELATIVE if g in self.groups]
-        self.tail = [g for g in self.groups if g in ("scale", "drift", "box", "age")] + ["relative"] * bool(self.relative)
+        self.tail = [g for g in self.groups if g in ("scale", "drift", "box", "age")]
+        self.tail += ["relative"] * bool(self.relative)
         rows = self.cols.rows + self.cols.dynamic_rows + [offset[g] + i for g in self.tail if g != "relative"
                                                           for i in range(dims[g])]
         rows += [offset[g] + i for g in self.relative for i in range(dims[g])]

@@ -29,7 +29,7 @@ def run_runner(model, clips, reference):
     return proc.stdout
 
 
-@pytest.mark.parametrize("model", ["shipped", "pose_box", "pose_drift"])
+@pytest.mark.parametrize("model", ["shipped", "pose_box", "pose_drift", "pose_age"])
 def test_runner_reproduces_predict(model, tmp_path):
     clip = write_alphapose(tmp_path / "clip.json", people())
     if model == "shipped":
