@@ -30,8 +30,9 @@ def main(argv=None) -> int:
     ap.add_argument("--output", type=Path, default=PRETRAINED, help="where the six files go (default: the package)")
     ap.add_argument("--seeds", type=seeds, default=None, help="one run per seed, merged into one model: e.g. 0,1,2 (default: 0)")
     ap.add_argument("--run", type=Path, action="append", dest="runs", default=None,
-                    help="a finished run of the recipe (python -m pedstate.train features=pose_scale "
-                         "callbacks=averaged seed=N) to merge instead of training; once per run")
+                    help="a finished run of the recipe (python -m pedstate.train features=pose_age "
+                         "loader.windows_from_start=true callbacks=averaged seed=N) to merge instead of training; "
+                         "once per run")
     ap.add_argument("overrides", nargs="*", help="training overrides, e.g. data.num_videos=120")
     args = ap.parse_args(argv)
     for run in args.runs or []:

@@ -34,7 +34,7 @@ loader:
   num_workers: 0
   feature_cache: false
   feature_cache_dir: /root/.cache/pedstate/features
-  windows_from_start: false
+  windows_from_start: true
   body_shape: null
 features:
   _target_: pedstate.features.FeatureConfig
@@ -44,6 +44,7 @@ features:
   - angle
   - angle_dynamic
   - scale
+  - age
   dynamic: true
   conf_threshold: 0.2
 model:

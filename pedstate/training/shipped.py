@@ -1,6 +1,7 @@
 """The shipped model rebuilt (``python -m pedstate.pretrained [--output DIR] [--seeds ...] [override ...]``).
 
-Runs the default training with the ``scale`` group and averaged weights (``RECIPE``; then the
+Runs the default training with the ``scale`` and ``age`` groups, windows from each track's start
+and averaged weights (``RECIPE``; then the
 overrides given) once per seed in ``SEEDS`` (one by default), merges the runs' best checkpoints
 into one network whose logits are their mean (``pedstate.model.ensemble``; one run: itself),
 fits its temperature on the validation split and drifted copies of it, scores it on the test
@@ -27,9 +28,12 @@ from pedstate.rundir import RunDir, write_json, write_text
 
 # The default run, with the scale group (approach and retreat show where the legs move mostly in
 # depth: better on real people than the paper's four alone in 5 of 6 runs, within 0.01 on the
-# generated test) and averaged weights (steadier calls head-on), on the default data, whose
-# pedestrians move four in five as recorded people do (motion=mixed); docs/synthetic.md.
-RECIPE = ("features=pose_scale", "callbacks=averaged")
+# generated test), the age group and windows from each track's start (a new track's first second
+# learned, not read as a still body: the OpenPose sample's track starts up on three seeds of
+# three, keypoint jitter from behind costing less) and averaged weights (steadier calls head-on),
+# on the default data, whose pedestrians move four in five as recorded people do (motion=mixed);
+# docs/synthetic.md.
+RECIPE = ("features=pose_age", "loader.windows_from_start=true", "callbacks=averaged")
 # One run; several (--seeds 0,1,2) make the mean of their logits one model (docs/synthetic.md:
 # as good as the seeds' average on realdev, not better, at three times the width).
 SEEDS = (0,)
