@@ -114,7 +114,7 @@ class OnlineEstimator:
         Example:
             >>> est = OnlineEstimator.from_pretrained(backend="numpy")
             >>> sorted(est.groups)
-            ['angle', 'angle_dynamic', 'distance', 'position', 'scale']
+            ['age', 'angle', 'angle_dynamic', 'distance', 'position', 'scale']
         """
         from pedstate.locations import pretrained_export
 

@@ -327,11 +327,14 @@ else:
 def test_frame_graph_stays_few_nodes():
     """ONNX Runtime's cost at a few pedestrians is mostly per node (~0.6 us each on one core): the
     graph of the four pose groups runs 60 nodes after optimisation (101 before the wide-tensor
-    rewrite), the shipped model's (with scale) 102 (190). A change that adds many fails here."""
+    rewrite), with scale 102 (190), the shipped model's (scale and age) 109. A change that adds many
+    fails here."""
     from pedstate.features import FeatureConfig
     from pedstate.locations import pretrained_export
     from pedstate.online.onnx_net import optimised_nodes
 
     cfg = FeatureConfig()
     assert optimised_nodes(frame_graph.to_onnx(make_net(cfg), cfg)) <= 64
-    assert optimised_nodes(pretrained_export()) <= 106
+    with_scale = FeatureConfig(groups=["position", "distance", "angle", "angle_dynamic", "scale"])
+    assert optimised_nodes(frame_graph.to_onnx(make_net(with_scale), with_scale)) <= 106
+    assert optimised_nodes(pretrained_export()) <= 113
