@@ -169,17 +169,15 @@ def _pose_groups(kp: np.ndarray, pose_mask: np.ndarray, first: np.ndarray, cfg: 
     x, y, conf = pose.planar(kp)
     v = (conf >= cfg.conf_threshold) & pose_mask  # = valid_joints & pose_mask, joint-major
     H = pose.pose_height_rows(y, v)
-    if "position" in cfg.groups:
-        out["position"] = pose.position_rows(x, y, v, H)
-    if "relative" in cfg.groups:
-        out["_position"] = pose.position_rows(x, y, v, H)
-    if "relative_distance" in cfg.groups:
-        out["_distance"] = pose.distance_rows(x, y, v, H)[0]
-    if "distance" in cfg.groups:
+    if "position" in cfg.groups or "relative" in cfg.groups:
+        out["_position"] = pose.position_rows(x, y, v, H)  # the relative group's input, once
+        if "position" in cfg.groups:
+            out["position"] = out["_position"]
+    if "distance" in cfg.groups or "relative_distance" in cfg.groups:
         d, ok = pose.distance_rows(x, y, v, H)
-        if cfg.dynamic:
-            d = np.concatenate([d, pose.time_diff(d, ok, axis=1, first=first)])
-        out["distance"] = d
+        out["_distance"] = d
+        if "distance" in cfg.groups:
+            out["distance"] = np.concatenate([d, pose.time_diff(d, ok, axis=1, first=first)]) if cfg.dynamic else d
     if "angle" in cfg.groups or "angle_dynamic" in cfg.groups:
         ang, ok = pose.angles_rows(x, y, v)
         if "angle" in cfg.groups:

@@ -106,16 +106,19 @@ class FeatureStream:
             x, y, conf = pose.planar(keypoints)
             v = conf >= self.cfg.conf_threshold
             H = pose.pose_height_rows(y, v)
-            if "position" in self.dims:
-                rows["position"] = pose.position_rows(x, y, v, H)
-            if "relative" in self.dims:
-                rows["relative"] = self._deviation(pose.position_rows(x, y, v, H), slice(0, 20), new, slots)
-            if "relative_distance" in self.dims:
-                rows["relative_distance"] = self._deviation(pose.distance_rows(x, y, v, H)[0], slice(20, 32), new,
-                                                            slots)
-            if "distance" in self.dims:
+            if "position" in self.dims or "relative" in self.dims:
+                p = pose.position_rows(x, y, v, H)
+                if "position" in self.dims:
+                    rows["position"] = p
+                if "relative" in self.dims:
+                    rows["relative"] = self._deviation(p, slice(0, 20), new, slots)
+            if "distance" in self.dims or "relative_distance" in self.dims:
                 d, ok = pose.distance_rows(x, y, v, H)
-                rows["distance"] = np.concatenate([d, self._diff("dist", d, ok, new, slots)]) if self.dyn_dist else d
+                if "relative_distance" in self.dims:
+                    rows["relative_distance"] = self._deviation(d, slice(20, 32), new, slots)
+                if "distance" in self.dims:
+                    rows["distance"] = (np.concatenate([d, self._diff("dist", d, ok, new, slots)]) if self.dyn_dist
+                                        else d)
             if "angle" in self.dims or "angle_dynamic" in self.dims:
                 ang, ok = pose.angles_rows(x, y, v)
                 if "angle" in self.dims:
