@@ -85,7 +85,8 @@ def matches(tracks: list[Track], annotated: dict[str, dict[int, np.ndarray]],
     return out
 
 
-def score_linking(tracks: list[Track], annotated: dict[str, dict[int, np.ndarray]], min_iou: float = 0.3) -> dict:
+def score_linking(tracks: list[Track], annotated: dict[str, dict[int, np.ndarray]], min_iou: float = 0.3,
+                  found: list | None = None) -> dict:
     """Fragments per annotated pedestrian, identity switches and mixed tracks (see the module).
 
     Example: one pedestrian, linked as two tracks (a break at frame 3): 2 fragments, 1 switch.
@@ -98,7 +99,7 @@ def score_linking(tracks: list[Track], annotated: dict[str, dict[int, np.ndarray
         (2.0, 1, 0)
     """
     matched = defaultdict(list)  # pedestrian -> [(frame, track id)]
-    found = matches(tracks, annotated, min_iou)
+    found = matches(tracks, annotated, min_iou) if found is None else found  # ``matches``' pairs, where known
     for frame, tid, pid in found:
         matched[pid].append((frame, tid))
     fragments, switches, peds_of_track = [], 0, defaultdict(set)
@@ -142,11 +143,12 @@ def compare(sample: Path, annotations: Path, min_iou: float = 0.3, labels: list 
             actions: dict = {}
             annotated = annotated_boxes(Path(annotations) / f"{video.name}.xml", min(frames), max(frames), actions)
             tracks = link(detections, video=video.name)
+            found = matches(tracks, annotated, min_iou)
             if labels is not None and linker == "assignment":
-                labels += sorted((video.name, tid, frame, actions[pid, frame])
-                                 for frame, tid, pid in matches(tracks, annotated, min_iou) if (pid, frame) in actions)
+                labels += [(video.name, tid, frame, actions[pid, frame]) for frame, tid, pid in found
+                           if (pid, frame) in actions]
             rows.append({"linker": linker, "video": video.name, "frames": f"{min(frames)}-{max(frames)}",
-                         **score_linking(tracks, annotated, min_iou)})
+                         **score_linking(tracks, annotated, min_iou, found)})
         mine = [r for r in rows if r["linker"] == linker]
         total = {k: sum(r[k] for r in mine) for k in mine[0] if isinstance(mine[0][k], int)}
         total["fragments_per_pedestrian"] = total["fragments"] / max(total["matched_pedestrians"], 1)
