@@ -135,11 +135,11 @@ def extract_many(tracks: list[Track], cfg: FeatureConfig, block: int = 4096) -> 
             feats = {g: x[s:e] for g, x in pose_feats.items()}
             if "box" in cfg.groups:
                 feats["box"] = box_features(t.boxes, t.ego, t.image_width)
-            if "scale" in cfg.groups:
+            if "scale" in cfg.groups or "drift" in cfg.groups:
                 valid = (t.keypoints[..., 2] >= cfg.conf_threshold) & t.pose_mask[:, None]
+            if "scale" in cfg.groups:
                 feats["scale"] = scale_features(t.keypoints, valid)
             if "drift" in cfg.groups:
-                valid = (t.keypoints[..., 2] >= cfg.conf_threshold) & t.pose_mask[:, None]
                 feats["drift"] = drift_features(t.keypoints, valid, t.image_width)
             if "age" in cfg.groups:
                 feats["age"] = track_age(len(t))
