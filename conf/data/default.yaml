@@ -9,3 +9,6 @@ subsets: null
 # motion group (motion=procedural|library|mixed); 0 and the shipped library where it is absent
 library_fraction: ${oc.select:motion.library_fraction,0.0}
 motion_library: ${oc.select:motion.library,null}
+# walkers' step width: narrow (as people walk at their preferred speed; library walkers as recorded)
+# | drawn (from the standers' range, feet together to wide, so the feet's spacing carries no class)
+step_width: narrow

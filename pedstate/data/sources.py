@@ -215,11 +215,18 @@ class SyntheticSource:
     """The embedded default: generated pedestrians written as a JAAD tree + AlphaPose JSON."""
 
     def __init__(self, cache_dir: str, num_videos: int | None = None, seed: int = 0, library_fraction: float = 0.0,
-                 motion_library: str | None = None, **jaad_kwargs):
+                 motion_library: str | None = None, step_width: str = "narrow", **jaad_kwargs):
         self.cache_dir, self.num_videos, self.seed = Path(cache_dir), num_videos, seed
         # the share of pedestrians moving as recorded people (conf/motion/), from which library
         self.library_fraction, self.motion_library = float(library_fraction or 0.0), motion_library
+        self.step_width = step_width  # walkers' feet: "narrow" or "drawn" as standers' (synthetic.behaviour)
         self.jaad_kwargs = jaad_kwargs
+
+    def _params(self) -> dict:
+        """The generator's parameters set here, beside the number of videos and the seed."""
+        motion = {"library_fraction": self.library_fraction, "motion_library": self.motion_library}
+        return {**(motion if self.library_fraction > 0 else {}),
+                **({"step_width": self.step_width} if self.step_width != "narrow" else {})}
 
     def load(self) -> dict[str, list[Track]]:
         return self.source().load()
@@ -229,17 +236,14 @@ class SyntheticSource:
         from pedstate.synthetic import NUM_VIDEOS, generate
 
         n = NUM_VIDEOS if self.num_videos is None else self.num_videos
-        motion = {"library_fraction": self.library_fraction, "motion_library": self.motion_library}
-        root = generate(self.cache_dir / "synthetic", num_videos=n, seed=self.seed,
-                        **(motion if self.library_fraction > 0 else {}))
+        root = generate(self.cache_dir / "synthetic", num_videos=n, seed=self.seed, **self._params())
         log.info("synthetic dataset: %s", root)
         return JaadSource(str(root), poses=str(root / "poses" / "alphapose"), cache_dir=str(self.cache_dir),
                           **self.jaad_kwargs)
 
     def cache_key(self) -> dict:
         """The generated files' identity, as for any JAAD tree (an edited file makes a new entry)."""
-        motion = [self.library_fraction, self.motion_library] if self.library_fraction > 0 else []
-        return {"synthetic": [self.num_videos, self.seed, *motion], **self.source().cache_key()}
+        return {"synthetic": [self.num_videos, self.seed, *self._params().values()], **self.source().cache_key()}
 
 
 def check_poses_for(source, features) -> None:

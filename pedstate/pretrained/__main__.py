@@ -1,8 +1,9 @@
 """Rebuild the shipped model: ``python -m pedstate.pretrained [--output DIR] [--seeds 0,1,2] [override ...]``.
 
 Trains the shipped recipe (``pedstate.training.shipped.RECIPE``, then the overrides given) once
-per seed (seed 0; several seeds are merged into one model, the mean of their logits), calibrates,
-tests and exports it, and puts the six files in place only when all are written.
+per member (the default data, and ``data.step_width=drawn``) and seed (seed 0), merges the runs
+into one model (the mean of their logits), calibrates, tests and exports it, and puts the six
+files in place only when all are written.
 """
 
 from __future__ import annotations
@@ -28,11 +29,12 @@ def seeds(text: str) -> tuple[int, ...]:
 def main(argv=None) -> int:
     ap = argparse.ArgumentParser(prog="python -m pedstate.pretrained", description=__doc__.splitlines()[0])
     ap.add_argument("--output", type=Path, default=PRETRAINED, help="where the six files go (default: the package)")
-    ap.add_argument("--seeds", type=seeds, default=None, help="one run per seed, merged into one model: e.g. 0,1,2 (default: 0)")
+    ap.add_argument("--seeds", type=seeds, default=None,
+                    help="each member trained once per seed, all merged into one model: e.g. 0,1,2 (default: 0)")
     ap.add_argument("--run", type=Path, action="append", dest="runs", default=None,
                     help="a finished run of the recipe (python -m pedstate.train features=pose_age "
-                         "loader.windows_from_start=true callbacks=averaged seed=N) to merge instead of training; "
-                         "once per run")
+                         "loader.windows_from_start=true callbacks=averaged seed=N [data.step_width=drawn]) to merge "
+                         "instead of training; once per run")
     ap.add_argument("overrides", nargs="*", help="training overrides, e.g. data.num_videos=120")
     args = ap.parse_args(argv)
     for run in args.runs or []:

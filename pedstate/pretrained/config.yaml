@@ -19,6 +19,7 @@ data:
   subsets: null
   library_fraction: 0.8
   motion_library: null
+  step_width: narrow
 motion:
   library_fraction: 0.8
   library: null

@@ -79,7 +79,13 @@ def _footlock(body: Body, ch: dict, shift: np.ndarray) -> np.ndarray:
     return -(feet[rows + 1, low] - feet[rows, low])
 
 
-def step_width_adduction(rng: np.random.Generator, body: Body, leg: float, out_toe: float) -> float:
+# Walkers' step width: "narrow", as people walk at their preferred speed (below), or "drawn" from
+# the standers' range (standing.stance_width), so that the feet's spacing says nothing of the class.
+STEP_WIDTHS = ("narrow", "drawn")
+
+
+def step_width_adduction(rng: np.random.Generator, body: Body, leg: float, out_toe: float,
+                         step_width: str = "narrow") -> float:
     """The static hip angle (abduction +, radians) that puts the walking feet one step width apart.
 
     Walkers set each foot down near the body's midline: the step width between the heel centres
@@ -90,17 +96,22 @@ def step_width_adduction(rng: np.random.Generator, body: Body, leg: float, out_t
     come together when walking and stand apart when standing. The out-toeing rotation of the
     thigh (``out_toe``) swings the shank of the flexed knee inwards too, by about shank x
     sin(knee) x sin(out_toe) per leg at the knee's mean flexion over the cycle (~24 deg); the
-    angle allows for it.
+    angle allows for it. ``step_width="drawn"``: the width is drawn as a stander's stance instead
+    (feet together to wide; people differ, slow walkers walk wider, estimators place ankles
+    differently).
     """
-    width = rng.uniform(0.06, 0.14) * body.height / 1.7
+    if step_width == "drawn":
+        width = standing.stance_width(rng, body.height)
+    else:
+        width = rng.uniform(0.06, 0.14) * body.height / 1.7
     inward = body.shank * np.sin(gait.curve_mean("knee")) * np.sin(out_toe)
     return float(np.arctan2(width + 2 * inward - body.hip_width, 2 * leg))
 
 
 def simulate_person(rng: np.random.Generator, T: int, fps: float, body: Body, speed: float,
                     heading: float, start_xy, kind: str, style: dict | None = None,
-                    arm_activity: str | None = None) -> dict:
-    """3D motion of one pedestrian over T frames.
+                    arm_activity: str | None = None, step_width: str = "narrow") -> dict:
+    """3D motion of one pedestrian over T frames (``step_width``: one of ``STEP_WIDTHS``).
 
     Returns the forward-kinematics output (coco, extra, head_fwd, body_fwd in world metres) plus
     a (gait amplitude), label (1 walking / 0 standing), gesture (hand_gesture per frame), speed.
@@ -118,7 +129,8 @@ def simulate_person(rng: np.random.Generator, T: int, fps: float, body: Body, sp
     fr = gait.hip_frontal(phase, v, style["out_toe"], style["frontal_gain"])
     ch = {
         "hip_abd": (1 - A) * st["hip_abd"]
-        + A * (step_width_adduction(rng, body, leg, style["out_toe"]) + np.stack([-pel["sway_y"], pel["sway_y"]], 1) / leg)
+        + A * (step_width_adduction(rng, body, leg, style["out_toe"], step_width)
+               + np.stack([-pel["sway_y"], pel["sway_y"]], 1) / leg)
         + fr["hip_abd"],
         "hip_rot": fr["hip_rot"],  # standing keeps the out-toeing, walking adds the swing
         "pelvis_rot": (1 - a) * st["pelvis_rot"] + pel["pelvis_rot"],

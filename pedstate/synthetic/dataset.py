@@ -28,7 +28,7 @@ import numpy as np
 
 from pedstate.atomic import publish_dir
 from pedstate.errors import InputError
-from pedstate.synthetic import filmed, scene, writer
+from pedstate.synthetic import behaviour, filmed, scene, writer
 
 log = logging.getLogger(__name__)
 GENERATOR_VERSION = "12"  # bump whenever the output changes: it is part of the cache key
@@ -53,14 +53,25 @@ DEFAULTS = {
 # and the library directory (None: the shipped one). Part of the key only when the share is above
 # 0, with the library's digest, so the procedural default keeps its key.
 MOTION = {"library_fraction": 0.0, "motion_library": None}
+# Walkers' step width (``behaviour.STEP_WIDTHS``): "narrow" (the default: as people walk at their
+# preferred speed, library walkers as recorded) or "drawn" (from the standers' range, so how far
+# apart the feet are says nothing of the class). Part of the key only when not the default.
+STEP_WIDTH = "narrow"
 
 
 def resolve_params(num_videos: int, seed: int, params: dict) -> dict:
-    unknown = set(params) - set(DEFAULTS) - set(MOTION)
+    unknown = set(params) - set(DEFAULTS) - set(MOTION) - {"step_width"}
     if unknown:
-        raise TypeError(f"unknown synthetic parameters: {sorted(unknown)}; known: {sorted(DEFAULTS) + sorted(MOTION)}")
+        raise TypeError(f"unknown synthetic parameters: {sorted(unknown)}; "
+                        f"known: {sorted(DEFAULTS) + sorted(MOTION) + ['step_width']}")
     p = {**DEFAULTS, **{k: v for k, v in params.items() if k in DEFAULTS}}
     p.update(num_videos=int(num_videos), seed=int(seed), version=GENERATOR_VERSION)
+    step_width = params.get("step_width") or STEP_WIDTH
+    if step_width not in behaviour.STEP_WIDTHS:
+        raise InputError("config", "data", f"step_width must be one of {list(behaviour.STEP_WIDTHS)}, "
+                         f"got {step_width!r}", "e.g. data.step_width=drawn")
+    if step_width != STEP_WIDTH:
+        p["step_width"] = step_width
     fraction = float(params.get("library_fraction") or 0.0)
     if not 0.0 <= fraction <= 1.0:
         raise InputError("config", "data", f"library_fraction must be in [0, 1], got {fraction}",

@@ -8,9 +8,10 @@ What a library pedestrian keeps from its recording is the motion alone:
   every frame the lowest heel or toe point touches the floor, as in the generator's kinematics.
   So proportions carry no trace of the source rig and follow the same distribution in both classes.
 - **Stance drawn.** Both legs turn about their hip joints (about the body's forward axis) so that
-  the mean ankle spacing is drawn for standers (0.45-1.5 x the hip spacing: feet together to
-  wide, as people stand) and, for walkers, is the recording's own step width scaled with the leg,
-  not the sum of a drawn hip width and the source's leg directions.
+  the mean ankle spacing is drawn for standers (``STANCE``, 0.45-1.5 x the hip spacing: feet
+  together to wide, as people stand) and, for walkers, is the recording's own step width scaled
+  with the leg, not the sum of a drawn hip width and the source's leg directions (with
+  ``step_width="drawn"``, drawn as a stander's).
 - **Mirrored** left for right half of the time, played at 0.92-1.08 of the recorded tempo
   (``TEMPO``), walkers down to 0.72 (``SLOWEST``: a stroll's cadence, ~80 steps a minute from a
   recorded walk's ~110; the library's walkers walk at their comfortable speeds, and many in the
@@ -35,6 +36,7 @@ MIRROR = np.array([0, 2, 1, 4, 3, 6, 5, 8, 7, 10, 9, 12, 11, 14, 13, 16, 15, 18,
 MIN_FRAMES = 15  # the shortest track the scene keeps
 TEMPO = 0.08  # recordings play at 0.92-1.08 of their speed: cadence and speed vary as between walks
 SLOWEST = 0.72  # walkers may play slower still, down to this: strolling
+STANCE = (0.45, 1.5)  # a drawn mean ankle spacing, over the hip spacing: feet together to wide
 
 
 def retime(points: np.ndarray, t: np.ndarray) -> np.ndarray:
@@ -151,9 +153,10 @@ def feet(src: np.ndarray, pts: np.ndarray, body: Body) -> np.ndarray:
 
 
 def simulate_library_person(rng: np.random.Generator, L: int, fps: float, body: Body, heading: float,
-                            walking: bool, directory: str | None = None) -> dict | None:
+                            walking: bool, directory: str | None = None, step_width: str = "narrow") -> dict | None:
     """A library pedestrian of about L frames (fewer where its run is shorter), in the shape of
-    ``behaviour.simulate_person``'s output; None when the library has no run of the class."""
+    ``behaviour.simulate_person``'s output (``step_width`` as there); None when the library has
+    no run of the class."""
     if abs(fps - 30.0) > 1e-6:
         raise ValueError(f"the motion library is at 30 fps; synthetic fps is {fps}")
     lib = library(directory)
@@ -169,8 +172,11 @@ def simulate_library_person(rng: np.random.Generator, L: int, fps: float, body: 
     if rng.random() < 0.5:  # mirrored: left for right
         src = src[:, MIRROR] * np.array([1.0, -1.0, 1.0])
     pts, eye = redraw(src, body)
-    step_width = ((src[:, 15] - src[:, 16]) * _unit(src[:, 11] - src[:, 12])).sum(1).mean()
-    target = step_width * leg_scale(src, body) if walking else rng.uniform(0.45, 1.5) * body.hip_width
+    if walking and step_width == "narrow":
+        recorded = ((src[:, 15] - src[:, 16]) * _unit(src[:, 11] - src[:, 12])).sum(1).mean()
+        target = recorded * leg_scale(src, body)
+    else:
+        target = rng.uniform(*STANCE) * body.hip_width
     pts = set_stance(pts, target)
     foot = feet(src, pts, body)
     # turn to the scene's heading: walkers' mean travel, standers' mean facing (+- 35 deg)

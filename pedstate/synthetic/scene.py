@@ -113,11 +113,13 @@ def simulate_pedestrian(rng, cam, n, fps, p, u_kind, label="pedestrian"):
         # real motion from the library (pedstate.synthetic.filmed): a walker where the planned
         # behaviour starts walking, else a stander; one state per track, the run's length at most
         walking = kind.startswith("walk")
-        m = filmed.simulate_library_person(rng, L, fps, body, heading, walking, p.get("motion_library"))
+        m = filmed.simulate_library_person(rng, L, fps, body, heading, walking, p.get("motion_library"),
+                                           p.get("step_width", "narrow"))
         if m is not None:
             kind, L = ("walk" if walking else "stand"), len(m["coco"])
     if m is None:
-        m = behaviour.simulate_person(rng, L, fps, body, speed, heading, (0.0, 0.0), kind)
+        m = behaviour.simulate_person(rng, L, fps, body, speed, heading, (0.0, 0.0), kind,
+                                      step_width=p.get("step_width", "narrow"))
     for _ in range(8):  # new placements of the same person until it stays in view long enough
         s = int(rng.integers(0, n - L + 1))
         mid = L // 2

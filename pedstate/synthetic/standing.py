@@ -28,11 +28,16 @@ from pedstate.synthetic import signals
 D = np.deg2rad
 
 
+def stance_width(rng: np.random.Generator, height: float) -> float:
+    """A drawn ankle spacing, metres: 0.04-0.32 m for a person of 1.7 m (feet together to wide),
+    in proportion to stature."""
+    return float(rng.uniform(0.04, 0.32) * height / 1.7)
+
+
 def stance_abduction(rng: np.random.Generator, hip_width: float, leg: float, height: float) -> float:
     """The static hip angle (abduction +, radians) that sets a stander's ankles one stance width
-    apart: 0.04-0.32 m for a person of 1.7 m (feet together to wide), in proportion to stature."""
-    width = rng.uniform(0.04, 0.32) * height / 1.7
-    return float(np.arctan2(width - hip_width, 2 * leg))
+    (``stance_width``) apart."""
+    return float(np.arctan2(stance_width(rng, height) - hip_width, 2 * leg))
 
 
 def standing_posture(rng: np.random.Generator, t: np.ndarray, leg: float, style: dict, abduction: float) -> dict:

@@ -1,9 +1,10 @@
 """The shipped model rebuilt (``python -m pedstate.pretrained [--output DIR] [--seeds ...] [override ...]``).
 
 Runs the default training with the ``scale`` and ``age`` groups, windows from each track's start
-and averaged weights (``RECIPE``; then the
-overrides given) once per seed in ``SEEDS`` (one by default), merges the runs' best checkpoints
-into one network whose logits are their mean (``pedstate.model.ensemble``; one run: itself),
+and averaged weights (``RECIPE``; then the overrides given) once per member of ``MEMBERS`` (the
+default data, and the same with walkers' feet spaced as standers' are) and per seed in ``SEEDS``
+(one by default), merges the runs' best checkpoints
+into one network whose logits are their mean (``pedstate.model.ensemble``),
 fits its temperature on the validation split and drifted copies of it, scores it on the test
 split, exports it, and writes the six files of ``pedstate.pretrained`` into a temporary
 directory, then puts them in place of the old ones only when all are written. Training on CPU
@@ -34,27 +35,42 @@ from pedstate.rundir import RunDir, write_json, write_text
 # on the default data, whose pedestrians move four in five as recorded people do (motion=mixed);
 # docs/synthetic.md.
 RECIPE = ("features=pose_age", "loader.windows_from_start=true", "callbacks=averaged")
-# One run; several (--seeds 0,1,2) make the mean of their logits one model (docs/synthetic.md:
-# as good as the seeds' average on realdev, not better, at three times the width).
+# Two members: the recipe on the default data, whose walkers set their feet down close together,
+# and on data whose walkers' feet are spaced as standers' are (data.step_width=drawn). Head-on,
+# the first reads walking partly from feet close together, the second from the legs' apparent
+# length; the mean of their logits leans on neither alone (docs/synthetic.md).
+MEMBERS = ((), ("data.step_width=drawn",))
+# One seed; several (--seeds 0,1,2) train every member once per seed (docs/synthetic.md: seeds
+# alone merge as good as their average on realdev, not better).
 SEEDS = (0,)
-# What may differ between the runs of one ensemble.
+# What may differ between the runs of one ensemble (and data.step_width between its members: recipe_of).
 PER_RUN = ("seed", "paths", "resume", "ckpt_path")
 
 
 def train_runs(tmp: Path, overrides: list[str], seeds: tuple[int, ...]) -> list[Path]:
-    runs = [tmp / f"run-seed{seed}" for seed in seeds]
-    for seed, run in zip(seeds, runs):
-        run_module("pedstate.train", *RECIPE, *overrides, f"seed={seed}", f"hydra.run.dir={run}")
+    runs = []
+    for seed in seeds:
+        for i, member in enumerate(MEMBERS):
+            runs.append(tmp / f"run-seed{seed}-member{i}")
+            run_module("pedstate.train", *RECIPE, *member, *overrides, f"seed={seed}", f"hydra.run.dir={runs[-1]}")
     return runs
 
 
+def recipe_of(cfg: dict) -> dict:
+    """A run's config less what may differ between the members of one ensemble."""
+    out = {k: v for k, v in cfg.items() if k not in PER_RUN}
+    if isinstance(out.get("data"), dict):
+        out["data"] = {k: v for k, v in out["data"].items() if k != "step_width"}
+    return out
+
+
 def check_one_recipe(runs: list[Path]) -> None:
-    """Runs to merge must differ only by seed (and where they were written)."""
+    """Runs to merge must differ only by seed and step width (and where they were written)."""
     # each run's own directory named alike, so that the paths under it compare equal
     configs = [OmegaConf.to_container(RunDir(r).read_config(own_path_as="<run>")) for r in runs]
-    first = {k: v for k, v in configs[0].items() if k not in PER_RUN}
+    first = recipe_of(configs[0])
     for run, cfg in zip(runs[1:], configs[1:]):
-        other = {k: v for k, v in cfg.items() if k not in PER_RUN}
+        other = recipe_of(cfg)
         if other != first:
             keys = sorted(k for k in first.keys() | other.keys() if first.get(k) != other.get(k))
             raise InputError(RunDir(run).config, "--run", f"its config differs from {runs[0]}'s in {keys}",
@@ -89,7 +105,8 @@ def build_shipped(output: Path, overrides: list[str], seeds: tuple[int, ...] = S
         # laid out as a run (checkpoints/ beside config.yaml): calibrate and evaluate then use the runs' data
         ens = RunDir(tmp / "ensemble")
         ckpt = ens.checkpoints / "model.ckpt"
-        merge_checkpoints(members, ckpt, labels=[f"seed {r['seed']}, {r['checkpoint']}" for r in records])
+        merge_checkpoints(members, ckpt, labels=[f"seed {r['seed']}, step width {r['step_width']}, {r['checkpoint']}"
+                                                 for r in records])
         ens.write_config(first.config.read_text())
         # fitted on the validation tracks and their drifted copies: P(walking) for cameras and bodies not trained on
         run_module("pedstate.calibrate", f"ckpt_path={ckpt}", f"output={ckpt}", "drift=true",
@@ -131,6 +148,8 @@ def member_record(run: Path, best: Path) -> dict:
     m = RunDir(run).read_metrics()
     if m is None:
         raise RuntimeError(f"{run}: the training run wrote no metrics.json (it did not finish)")
-    return {"seed": RunDir(run).read_config().get("seed"), "checkpoint": best.name,
+    cfg = RunDir(run).read_config()
+    return {"seed": cfg.get("seed"), "step_width": cfg.get("data", {}).get("step_width", "narrow"),
+            "checkpoint": best.name,
             "best_epoch": m.get("best_epoch"), "best_val": m.get("best_val"),
             "test": {k: m.get("test", {}).get(k) for k in ("balanced_accuracy", "macro_f1", "loss")}}

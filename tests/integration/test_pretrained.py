@@ -17,7 +17,7 @@ from tests.helpers.files import people, read_csv, write_alphapose
 @pytest.mark.slow
 def test_rebuilding_twice_gives_the_same_model(tmp_path):
     outs = [tmp_path / "a", tmp_path / "b"]
-    for out in outs:  # one seed: the merge of one run, to keep it short (the merge of several: below)
+    for out in outs:  # one seed: the merge of the two members' runs (the merge of given runs: below)
         run_cli("pedstate.pretrained", "--output", str(out), "--seeds", "3", *TINY, cache=tmp_path / "cache")
     for out in outs:
         assert sorted(p.name for p in pretrained_files(out)) == sorted(PRETRAINED_FILES)
@@ -25,7 +25,8 @@ def test_rebuilding_twice_gives_the_same_model(tmp_path):
     assert set(a.files) == set(b.files) and all(np.array_equal(a[k], b[k]) for k in a.files)
     ma, mb = (json.loads((out / "metrics.json").read_text()) for out in outs)
     assert ma["test"] == mb["test"] and "trained_by" in ma
-    assert [m["seed"] for m in ma["members"]] == [3] and ma["calibration"]["temperature"] > 0
+    assert [(m["seed"], m["step_width"]) for m in ma["members"]] == [(3, "narrow"), (3, "drawn")]
+    assert ma["calibration"]["temperature"] > 0
     assert json.loads((outs[0] / "model.json").read_text())["checkpoint"] == "model.ckpt"
 
 

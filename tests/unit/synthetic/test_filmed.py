@@ -15,12 +15,12 @@ from pedstate.synthetic.skeleton import Body
 from tests.helpers.motion import figure_bvh
 
 
-def people(n: int, walking: bool, seed: int = 0):
+def people(n: int, walking: bool, seed: int = 0, step_width: str = "narrow"):
     """n library pedestrians; the bodies are drawn from their own stream, the same for either class."""
     bodies, rng = np.random.default_rng(seed), np.random.default_rng(seed + 1)
     for _ in range(n):
         body = Body.sample(bodies, float(np.clip(bodies.normal(1.70, 0.09), 1.5, 1.95)))
-        yield body, filmed.simulate_library_person(rng, 150, 30.0, body, 0.4, walking)
+        yield body, filmed.simulate_library_person(rng, 150, 30.0, body, 0.4, walking, step_width=step_width)
 
 
 @pytest.mark.parametrize("walking", [True, False])
@@ -42,6 +42,21 @@ def test_the_body_is_the_drawn_one_not_the_recordings(walking):
             lat = (c[:, 11] - c[:, 12]) / body.hip_width
             ratio = ((c[:, 15] - c[:, 16]) * lat).sum(1).mean() / body.hip_width
             assert 0.4 < ratio < 1.6
+
+
+def ankle_spacing_over_hips(body, m) -> float:
+    c = m["coco"]
+    lat = (c[:, 11] - c[:, 12]) / body.hip_width
+    return float(((c[:, 15] - c[:, 16]) * lat).sum(1).mean() / body.hip_width)
+
+
+def test_walkers_keep_their_recorded_step_width_unless_drawn():
+    """Library walkers walk with the recording's narrow step width; with ``step_width="drawn"``
+    their feet are spaced as the standers' are (0.45-1.5 x the hips), not by the recording."""
+    narrow = [ankle_spacing_over_hips(b, m) for b, m in people(20, True, seed=5)]
+    drawn = [ankle_spacing_over_hips(b, m) for b, m in people(20, True, seed=5, step_width="drawn")]
+    assert min(narrow) < 0.4 and np.median(narrow) < 0.85  # some closer together than any stander
+    assert 0.4 < min(drawn) and max(drawn) < 1.55 and np.median(drawn) > np.median(narrow)
 
 
 def test_hip_spacing_varies_across_people_and_not_by_class():
@@ -97,3 +112,15 @@ def test_a_users_library_is_filmed_and_keys_the_dataset(tmp_path):
     p = json.loads((d / "params.json").read_text())
     assert p["motion_digest"] == lib.digest != filmed.library(None).digest
     assert p["motion_library"] == str((tmp_path / "mine").resolve())
+
+
+def test_drawn_step_width_keys_its_own_dataset_and_the_default_keeps_its_key(tmp_path):
+    from pedstate.errors import InputError
+    from pedstate.synthetic.dataset import dataset_key, resolve_params
+
+    default = resolve_params(4, 0, {})
+    assert "step_width" not in default
+    assert dataset_key(resolve_params(4, 0, {"step_width": "narrow"})) == dataset_key(default)
+    assert dataset_key(resolve_params(4, 0, {"step_width": "drawn"})) != dataset_key(default)
+    with pytest.raises(InputError, match="step_width must be one of"):
+        resolve_params(4, 0, {"step_width": "wide"})

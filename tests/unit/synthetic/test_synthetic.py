@@ -274,21 +274,37 @@ def feet_apart(m: dict) -> np.ndarray:
     return np.abs((d * across).sum(1))
 
 
-def test_walkers_set_their_feet_one_step_width_apart_and_standers_anywhere_from_together_to_wide():
-    """Walking, the feet land near the midline (step width ~0.08-0.12 m, behaviour.step_width_adduction);
-    standing, anywhere from together to wide (standing.stance_abduction): how far apart the feet
-    are head-on or from behind does not tell the two apart on its own."""
+def feet_apart_by_class(step_width: str) -> tuple[np.ndarray, np.ndarray]:
+    """Per person, the median ankle spacing walking and standing (the same 40 bodies)."""
     walk, stand = [], []
     for i in range(40):
         rng = np.random.default_rng(i)
         body = skeleton.Body.sample(rng, float(rng.uniform(1.55, 1.9)))
         for kind, out in (("walk", walk), ("stand", stand)):
-            m = behaviour.simulate_person(np.random.default_rng(100 + i), 90, 30.0, body, 1.3, 0.0, (0.0, 0.0), kind)
+            m = behaviour.simulate_person(np.random.default_rng(100 + i), 90, 30.0, body, 1.3, 0.0, (0.0, 0.0), kind,
+                                          step_width=step_width)
             out.append(np.median(feet_apart(m)))
-    walk, stand = np.array(walk), np.array(stand)
+    return np.array(walk), np.array(stand)
+
+
+def test_walkers_set_their_feet_one_step_width_apart_and_standers_anywhere_from_together_to_wide():
+    """Walking, the feet land near the midline (step width ~0.08-0.12 m, behaviour.step_width_adduction);
+    standing, anywhere from together to wide (standing.stance_abduction): how far apart the feet
+    are head-on or from behind does not tell the two apart on its own."""
+    walk, stand = feet_apart_by_class("narrow")
     assert 0.05 < np.median(walk) < 0.11 and walk.min() > 0.02 and walk.max() < 0.16
     assert stand.min() < np.median(walk) and stand.max() > 0.28  # closer together than a walker, or far wider
     assert 0.13 < np.median(stand) < 0.22 and np.mean(stand < walk.max()) > 0.2
+
+
+def test_drawn_step_width_spaces_walkers_feet_as_standers_are():
+    """``step_width="drawn"``: walkers' feet are spaced as standers' are, together to wide, so the
+    spacing carries no class; the standers are the same people as with the narrow default."""
+    walk, stand = feet_apart_by_class("drawn")
+    for x in (walk, stand):
+        assert x.min() < 0.07 and x.max() > 0.24 and 0.1 < np.median(x) < 0.2
+    assert abs(np.median(walk) - np.median(stand)) < 0.06
+    np.testing.assert_array_equal(stand, feet_apart_by_class("narrow")[1])
 
 
 def test_plot_samples(tmp_path):
