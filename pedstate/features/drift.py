@@ -24,6 +24,11 @@ DIM = 2 * len(LAGS)
 HORIZON = 9 / 32  # image centre height / width (16:9 frames)
 
 
+def image_centre(image_width: float) -> np.ndarray:
+    """The point the car's forward flow spreads from: (W / 2, HORIZON x W)."""
+    return np.array([0.5 * image_width, HORIZON * image_width])
+
+
 def body_centre(kp: np.ndarray, valid: np.ndarray) -> np.ndarray:
     """(N, 17, 3), (N, 17) -> (N, 3) [x, y, log length] of the neck-to-lower-ankle segment, NaN
     where the shoulders or both ankles are not seen."""
@@ -44,13 +49,11 @@ def _residual(now: np.ndarray, back: np.ndarray, span: np.ndarray, centre: np.nd
 
 def drift_features(kp: np.ndarray, valid: np.ndarray, image_width: float = 1920.0) -> np.ndarray:
     """(T, 17, 3) keypoints and (T, 17) validity of one track -> (T, 6) float32."""
-    centre = np.array([0.5 * image_width, HORIZON * image_width])
-    return lagged(body_centre(kp, valid), partial(_residual, centre=centre), 2)
+    return lagged(body_centre(kp, valid), partial(_residual, centre=image_centre(image_width)), 2)
 
 
 class DriftStream(LagStream):
     """``drift_features`` one frame at a time for slots of tracks."""
 
     def __init__(self, capacity: int = 0, image_width: float = 1920.0):
-        centre = np.array([0.5 * image_width, HORIZON * image_width])
-        super().__init__(body_centre, partial(_residual, centre=centre), 3, 2, capacity)
+        super().__init__(body_centre, partial(_residual, centre=image_centre(image_width)), 3, 2, capacity)

@@ -347,6 +347,11 @@ class FrameStep(nn.Module):
         a, b = self.slices[name]
         return history[:, a:b]
 
+    def _parts(self, history, first, last):
+        """The history from part ``first`` to part ``last``: the whole tensor (no slice node) where they span it."""
+        a, b = self.slices[first][0], self.slices[last][1]
+        return history if (a, b) == (0, self.history_size) else history[:, a:b]
+
     def forward(self, keypoints, boxes, ego, state, history, image_width=None):
         feats, new_hist = {}, {}
         vb = None
@@ -436,8 +441,7 @@ class FrameStep(nn.Module):
         return (ok, lt, neck[0] + 0.5 * d) if neck else (ok, lt)
 
     def _scale(self, ok, lt, history, feats, new_hist):
-        a, b = self.slices["scale_seen"][0], self.slices["scale_ok"][1]
-        part = history if (a, b) == (0, self.history_size) else history[:, a:b]
+        part = self._parts(history, "scale_seen", "scale_ok")
         seen, v0, vals, _, o0, oks, _ = torch.split(part, [1, 1, L_SCALE - 2, 1, 1, L_SCALE - 2, 1], dim=1)
         now_ok = ok | (o0 > 0)
         now = torch.where(ok, lt, v0)  # carried forward where not seen
@@ -454,8 +458,7 @@ class FrameStep(nn.Module):
         """``drift.DriftStream``'s step: the centre's image velocity less the car's forward flow about
         (W / 2, HORIZON W), per body length a second, over each lag (float64)."""
         W = image_width.double().reshape(1, 1)
-        a, b = self.slices["drift_seen"][0], self.slices["drift_ok"][1]
-        part = history if (a, b) == (0, self.history_size) else history[:, a:b]
+        part = self._parts(history, "drift_seen", "drift_ok")
         seen, s0, sig, _, o0, oks, _ = torch.split(part, [1, 3, 3 * (L_SCALE - 2), 3, 1, L_SCALE - 2, 1], dim=1)
         now_ok = ok | (o0 > 0)
         now = torch.where(ok, torch.cat([mid, lt], dim=1), s0)  # carried forward where not seen
