@@ -108,18 +108,16 @@ def simulate_pedestrian(rng, cam, n, fps, p, u_kind, label="pedestrian"):
     heading, way = _heading(rng)
     crossing = way == "cross"
     kind = behaviour.sample_kind(u_kind, p["transition_fraction"], p["standing_fraction"])
-    m = None
+    m, step_width = None, p.get("step_width", "narrow")
     if p.get("library_fraction", 0.0) > 0 and rng.random() < p["library_fraction"]:
         # real motion from the library (pedstate.synthetic.filmed): a walker where the planned
         # behaviour starts walking, else a stander; one state per track, the run's length at most
         walking = kind.startswith("walk")
-        m = filmed.simulate_library_person(rng, L, fps, body, heading, walking, p.get("motion_library"),
-                                           p.get("step_width", "narrow"))
+        m = filmed.simulate_library_person(rng, L, fps, body, heading, walking, p.get("motion_library"), step_width)
         if m is not None:
             kind, L = ("walk" if walking else "stand"), len(m["coco"])
     if m is None:
-        m = behaviour.simulate_person(rng, L, fps, body, speed, heading, (0.0, 0.0), kind,
-                                      step_width=p.get("step_width", "narrow"))
+        m = behaviour.simulate_person(rng, L, fps, body, speed, heading, (0.0, 0.0), kind, step_width=step_width)
     for _ in range(8):  # new placements of the same person until it stays in view long enough
         s = int(rng.integers(0, n - L + 1))
         mid = L // 2
