@@ -1,8 +1,8 @@
 """Seeded, cached, atomic generation of the synthetic JAAD-shaped dataset.
 
 The output directory is named by a hash of every generation parameter (seed, size, the knobs in
-DEFAULTS and GENERATOR_VERSION), so a changed parameter or generator gets a fresh directory and
-an unchanged one is reused. Videos are written into a private temporary directory which is
+DEFAULTS, GENERATOR_VERSION and a digest of the generator's source), so a changed parameter or
+generator gets a fresh directory and an unchanged one is reused. Videos are written into a private temporary directory which is
 renamed into place in one step, with the DONE marker as its last file, so a crashed or concurrent
 run never leaves a half-written dataset under the final name.
 Every video draws from its own SeedSequence child (seed, video index): the output does not
@@ -11,6 +11,7 @@ depend on the order videos are generated in.
 
 from __future__ import annotations
 
+import functools
 import hashlib
 import json
 import logging
@@ -32,6 +33,9 @@ from pedstate.synthetic import behaviour, filmed, scene, writer
 
 log = logging.getLogger(__name__)
 GENERATOR_VERSION = "12"  # bump whenever the output changes: it is part of the cache key
+# The generator's own code (this package and the motion library's readers): an edit that changes
+# the output without a version bump still gets a fresh directory rather than a stale cache.
+SOURCE_PACKAGES = ("synthetic", "motion")
 NUM_VIDEOS = 960  # the embedded default (conf/data/default.yaml, tested equal)
 DEFAULTS = {
     "fps": 30.0,
@@ -65,7 +69,7 @@ def resolve_params(num_videos: int, seed: int, params: dict) -> dict:
         raise TypeError(f"unknown synthetic parameters: {sorted(unknown)}; "
                         f"known: {sorted(DEFAULTS) + sorted(MOTION) + ['step_width']}")
     p = {**DEFAULTS, **{k: v for k, v in params.items() if k in DEFAULTS}}
-    p.update(num_videos=int(num_videos), seed=int(seed), version=GENERATOR_VERSION)
+    p.update(num_videos=int(num_videos), seed=int(seed), version=GENERATOR_VERSION, source=source_digest())
     step_width = params.get("step_width") or STEP_WIDTH
     if step_width not in behaviour.STEP_WIDTHS:
         raise InputError("config", "data", f"step_width must be one of {list(behaviour.STEP_WIDTHS)}, "
@@ -81,6 +85,16 @@ def resolve_params(num_videos: int, seed: int, params: dict) -> dict:
         lib = str(Path(lib).resolve()) if lib else None
         p.update(library_fraction=fraction, motion_library=lib, motion_digest=filmed.library(lib).digest)
     return p
+
+
+@functools.cache
+def source_digest(root: Path = Path(__file__).resolve().parents[1]) -> str:
+    """SHA-1 (12 hex digits) of the generator's Python files under the package root, by name and content."""
+    h = hashlib.sha1()
+    for f in sorted(q for pkg in SOURCE_PACKAGES for q in (root / pkg).rglob("*.py")):
+        h.update(f"{f.relative_to(root).as_posix()}\n".encode())
+        h.update(f.read_bytes())
+    return h.hexdigest()[:12]
 
 
 def dataset_key(p: dict) -> str:

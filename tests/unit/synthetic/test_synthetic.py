@@ -89,6 +89,25 @@ def test_cache_and_keys(tmp_path):
         generate(tmp_path, num_videos=2, bogus=1)
 
 
+def test_an_edit_to_the_generator_source_changes_the_key(tmp_path, monkeypatch):
+    from pedstate.synthetic import dataset
+
+    for name in ("synthetic/scene.py", "motion/bvh.py", "motion/library/README.md", "train.py"):
+        (tmp_path / name).parent.mkdir(parents=True, exist_ok=True)
+        (tmp_path / name).write_text("x = 1\n")
+    before = dataset.source_digest(tmp_path)
+    (tmp_path / "train.py").write_text("x = 2\n")  # not the generator's
+    (tmp_path / "motion/library/README.md").write_text("x = 2\n")  # not code
+    assert dataset.source_digest.__wrapped__(tmp_path) == before
+    (tmp_path / "synthetic/scene.py").write_text("x = 2\n")
+    edited = dataset.source_digest.__wrapped__(tmp_path)
+    (tmp_path / "motion/new.py").write_text("")
+    assert len({before, edited, dataset.source_digest.__wrapped__(tmp_path)}) == 3
+    plain = dataset_key(resolve_params(2, 5, {}))
+    monkeypatch.setattr(dataset, "source_digest", lambda: edited)
+    assert dataset_key(resolve_params(2, 5, {})) != plain
+
+
 @pytest.mark.parametrize("damage", ["truncate", "edit", "delete", "no_done_manifest"])
 def test_damaged_dataset_is_detected_and_rebuilt(tmp_path, damage):
     d = generate(tmp_path, num_videos=2, seed=5, progress=False)
