@@ -215,18 +215,18 @@ class SyntheticSource:
     """The embedded default: generated pedestrians written as a JAAD tree + AlphaPose JSON."""
 
     def __init__(self, cache_dir: str, num_videos: int | None = None, seed: int = 0, library_fraction: float = 0.0,
-                 motion_library: str | None = None, step_width: str = "narrow", **jaad_kwargs):
+                 motion_library: str | None = None, step_width: str | None = None, **jaad_kwargs):
         self.cache_dir, self.num_videos, self.seed = Path(cache_dir), num_videos, seed
         # the share of pedestrians moving as recorded people (conf/motion/), from which library
         self.library_fraction, self.motion_library = float(library_fraction or 0.0), motion_library
-        self.step_width = step_width  # walkers' feet: "narrow" or "drawn" as standers' (synthetic.behaviour)
+        self.step_width = step_width  # walkers' feet (synthetic.behaviour.STEP_WIDTHS); None: the generator's default
         self.jaad_kwargs = jaad_kwargs
 
     def _params(self) -> dict:
         """The generator's parameters set here, beside the number of videos and the seed."""
         motion = {"library_fraction": self.library_fraction, "motion_library": self.motion_library}
         return {**(motion if self.library_fraction > 0 else {}),
-                **({"step_width": self.step_width} if self.step_width != "narrow" else {})}
+                **({"step_width": self.step_width} if self.step_width else {})}
 
     def load(self) -> dict[str, list[Track]]:
         return self.source().load()

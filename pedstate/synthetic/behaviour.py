@@ -82,10 +82,11 @@ def _footlock(body: Body, ch: dict, shift: np.ndarray) -> np.ndarray:
 # Walkers' step width: "narrow", as people walk at their preferred speed (below), or "drawn" from
 # the standers' range (standing.stance_width), so that the feet's spacing says nothing of the class.
 STEP_WIDTHS = ("narrow", "drawn")
+NARROW = STEP_WIDTHS[0]  # the default
 
 
 def step_width_adduction(rng: np.random.Generator, body: Body, leg: float, out_toe: float,
-                         step_width: str = "narrow") -> float:
+                         step_width: str = NARROW) -> float:
     """The static hip angle (abduction +, radians) that puts the walking feet one step width apart.
 
     Walkers set each foot down near the body's midline: the step width between the heel centres
@@ -110,7 +111,7 @@ def step_width_adduction(rng: np.random.Generator, body: Body, leg: float, out_t
 
 def simulate_person(rng: np.random.Generator, T: int, fps: float, body: Body, speed: float,
                     heading: float, start_xy, kind: str, style: dict | None = None,
-                    arm_activity: str | None = None, step_width: str = "narrow") -> dict:
+                    arm_activity: str | None = None, step_width: str = NARROW) -> dict:
     """3D motion of one pedestrian over T frames (``step_width``: one of ``STEP_WIDTHS``).
 
     Returns the forward-kinematics output (coco, extra, head_fwd, body_fwd in world metres) plus

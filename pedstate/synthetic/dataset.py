@@ -60,7 +60,7 @@ MOTION = {"library_fraction": 0.0, "motion_library": None}
 # Walkers' step width (``behaviour.STEP_WIDTHS``): "narrow" (the default: as people walk at their
 # preferred speed, library walkers as recorded) or "drawn" (from the standers' range, so how far
 # apart the feet are says nothing of the class). Part of the key only when not the default.
-STEP_WIDTH = "narrow"
+STEP_WIDTH = behaviour.NARROW
 
 
 def resolve_params(num_videos: int, seed: int, params: dict) -> dict:

@@ -30,6 +30,7 @@ import numpy as np
 
 from pedstate.motion.labels import WALKING
 from pedstate.motion.library import Library
+from pedstate.synthetic.behaviour import NARROW
 from pedstate.synthetic.skeleton import Body, contact_height
 
 MIRROR = np.array([0, 2, 1, 4, 3, 6, 5, 8, 7, 10, 9, 12, 11, 14, 13, 16, 15, 18, 17])
@@ -153,7 +154,7 @@ def feet(src: np.ndarray, pts: np.ndarray, body: Body) -> np.ndarray:
 
 
 def simulate_library_person(rng: np.random.Generator, L: int, fps: float, body: Body, heading: float,
-                            walking: bool, directory: str | None = None, step_width: str = "narrow") -> dict | None:
+                            walking: bool, directory: str | None = None, step_width: str = NARROW) -> dict | None:
     """A library pedestrian of about L frames (fewer where its run is shorter), in the shape of
     ``behaviour.simulate_person``'s output (``step_width`` as there); None when the library has
     no run of the class."""
@@ -172,7 +173,7 @@ def simulate_library_person(rng: np.random.Generator, L: int, fps: float, body: 
     if rng.random() < 0.5:  # mirrored: left for right
         src = src[:, MIRROR] * np.array([1.0, -1.0, 1.0])
     pts, eye = redraw(src, body)
-    if walking and step_width == "narrow":
+    if walking and step_width == NARROW:
         recorded = ((src[:, 15] - src[:, 16]) * _unit(src[:, 11] - src[:, 12])).sum(1).mean()
         target = recorded * leg_scale(src, body)
     else:

@@ -108,7 +108,7 @@ def simulate_pedestrian(rng, cam, n, fps, p, u_kind, label="pedestrian"):
     heading, way = _heading(rng)
     crossing = way == "cross"
     kind = behaviour.sample_kind(u_kind, p["transition_fraction"], p["standing_fraction"])
-    m, step_width = None, p.get("step_width", "narrow")
+    m, step_width = None, p.get("step_width", behaviour.NARROW)
     if p.get("library_fraction", 0.0) > 0 and rng.random() < p["library_fraction"]:
         # real motion from the library (pedstate.synthetic.filmed): a walker where the planned
         # behaviour starts walking, else a stander; one state per track, the run's length at most
