@@ -12,3 +12,6 @@ motion_library: ${oc.select:motion.library,null}
 # walkers' step width: narrow (as people walk at their preferred speed; library walkers as recorded)
 # | drawn (from the standers' range, feet together to wide, so the feet's spacing carries no class)
 step_width: narrow
+# the share of videos filmed from a parked car (the camera stands still: a pedestrian's growth or
+# shrinking in the image is then their own approach or retreat); 0: the car drives, slows and stops
+parked_fraction: 0.0

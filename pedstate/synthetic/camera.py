@@ -63,9 +63,11 @@ def ego_speed(rng: np.random.Generator, n: int, fps: float) -> np.ndarray:
 
 
 def sample_camera(rng: np.random.Generator, n: int, fps: float, width: int = 1920,
-                  height: int = 1080) -> Camera:
+                  height: int = 1080, parked: bool = False) -> Camera:
+    """``parked``: the car stands throughout (no speed, so no yaw or turn either); the speed
+    profile is drawn all the same, so that the video's other draws are those of its moving twin."""
     t = np.arange(n) / fps
-    v = ego_speed(rng, n, fps)
+    v = ego_speed(rng, n, fps) * (0.0 if parked else 1.0)
     acc = np.gradient(v) * fps if n > 1 else np.zeros(n)
     yaw_rate = np.deg2rad(1.5) * signals.lowfreq_noise(rng, t, 0.02, 0.2)[:, 0] * np.minimum(v / 5, 1)
     # a turn at a junction in some videos: the view pans at up to ~10-25 deg/s for 2-5 s

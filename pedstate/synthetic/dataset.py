@@ -61,13 +61,17 @@ MOTION = {"library_fraction": 0.0, "motion_library": None}
 # preferred speed, library walkers as recorded) or "drawn" (from the standers' range, so how far
 # apart the feet are says nothing of the class). Part of the key only when not the default.
 STEP_WIDTH = behaviour.NARROW
+# The share of videos filmed from a parked car (``camera.sample_camera``): 0 by default, where the
+# car drives, slows and stops as in JAAD; part of the key only when above 0.
+PARKED_FRACTION = 0.0
+EXTRA = ("step_width", "parked_fraction")
 
 
 def resolve_params(num_videos: int, seed: int, params: dict) -> dict:
-    unknown = set(params) - set(DEFAULTS) - set(MOTION) - {"step_width"}
+    unknown = set(params) - set(DEFAULTS) - set(MOTION) - set(EXTRA)
     if unknown:
         raise TypeError(f"unknown synthetic parameters: {sorted(unknown)}; "
-                        f"known: {sorted(DEFAULTS) + sorted(MOTION) + ['step_width']}")
+                        f"known: {sorted(DEFAULTS) + sorted(MOTION) + list(EXTRA)}")
     p = {**DEFAULTS, **{k: v for k, v in params.items() if k in DEFAULTS}}
     p.update(num_videos=int(num_videos), seed=int(seed), version=GENERATOR_VERSION, source=source_digest())
     step_width = params.get("step_width") or STEP_WIDTH
@@ -76,6 +80,12 @@ def resolve_params(num_videos: int, seed: int, params: dict) -> dict:
                          f"got {step_width!r}", "e.g. data.step_width=drawn")
     if step_width != STEP_WIDTH:
         p["step_width"] = step_width
+    parked = float(params.get("parked_fraction") or PARKED_FRACTION)
+    if not 0.0 <= parked <= 1.0:
+        raise InputError("config", "data", f"parked_fraction must be in [0, 1], got {parked}",
+                         "e.g. data.parked_fraction=0.5")
+    if parked > 0:
+        p["parked_fraction"] = parked
     fraction = float(params.get("library_fraction") or 0.0)
     if not 0.0 <= fraction <= 1.0:
         raise InputError("config", "data", f"library_fraction must be in [0, 1], got {fraction}",

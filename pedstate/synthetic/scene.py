@@ -208,7 +208,9 @@ def simulate_video(rng: np.random.Generator, name: str, p: dict, index: int = 0)
     kind from the Weyl sequence frac(GOLDEN * (16 i + k) + offset), stratified across videos."""
     fps = p["fps"]
     n = int(rng.integers(p["min_frames"], p["max_frames"] + 1))
-    cam = camera.sample_camera(rng, n, fps, p["width"], p["height"])
+    # a parked car's share of the videos, spread evenly over them (no draw: the others are unchanged)
+    parked = (GOLDEN * index + 0.5) % 1.0 < p.get("parked_fraction", 0.0)
+    cam = camera.sample_camera(rng, n, fps, p["width"], p["height"], parked)
     video = VideoOut(name, n, vehicle=camera.vehicle_actions(cam))
     n_ped = int(np.clip(rng.poisson(p["pedestrians_per_video"]), 1, 12))
     n_bys = min(int(rng.poisson(p["bystanders_per_video"])), 3)

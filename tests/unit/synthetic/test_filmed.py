@@ -124,3 +124,28 @@ def test_drawn_step_width_keys_its_own_dataset_and_the_default_keeps_its_key(tmp
     assert dataset_key(resolve_params(4, 0, {"step_width": "drawn"})) != dataset_key(default)
     with pytest.raises(InputError, match="step_width must be one of"):
         resolve_params(4, 0, {"step_width": "wide"})
+
+
+def test_parked_cars_film_their_share_of_the_videos_and_leave_the_others_as_they_were():
+    from pedstate.errors import InputError
+
+    default = resolve_params(1, 0, {})
+    assert "parked_fraction" not in default
+    assert dataset_key(resolve_params(1, 0, {"parked_fraction": 0.0})) == dataset_key(default)
+    half = resolve_params(1, 0, {"parked_fraction": 0.5})
+    assert dataset_key(half) != dataset_key(default)
+    for bad in (-0.1, 1.5):
+        with pytest.raises(InputError, match="parked_fraction must be in"):
+            resolve_params(1, 0, {"parked_fraction": bad})
+    parked = []
+    for i in range(8):
+        moving = scene.simulate_video(np.random.default_rng(i), "v", default, i)
+        video = scene.simulate_video(np.random.default_rng(i), "v", half, i)
+        assert video.n_frames == moving.n_frames and len(video.tracks) == len(moving.tracks)
+        if set(video.vehicle) == {"stopped"}:
+            parked.append(i)
+        else:  # the moving twin, frame for frame
+            assert video.vehicle == moving.vehicle
+            assert all(np.array_equal(a.det["keypoints"], b.det["keypoints"]) for a, b in zip(video.tracks, moving.tracks))
+    assert 3 <= len(parked) <= 5  # spread evenly over the videos (a Weyl sequence), not drawn
+    assert any(set(scene.simulate_video(np.random.default_rng(i), "v", default, i).vehicle) != {"stopped"} for i in parked)
