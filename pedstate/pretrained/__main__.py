@@ -33,7 +33,8 @@ def main(argv=None) -> int:
                     help="each member trained once per seed, all merged into one model: e.g. 0,1,2 (default: 0)")
     ap.add_argument("--run", type=Path, action="append", dest="runs", default=None,
                     help="a finished run of the recipe (python -m pedstate.train features=pose_age "
-                         "loader.windows_from_start=true callbacks=averaged seed=N [data.step_width=drawn]) to merge "
+                         "loader.windows_from_start=true callbacks=averaged data.parked_fraction=0.5 seed=N "
+                         "[data.step_width=drawn]) to merge "
                          "instead of training; once per run")
     ap.add_argument("overrides", nargs="*", help="training overrides, e.g. data.num_videos=120")
     args = ap.parse_args(argv)

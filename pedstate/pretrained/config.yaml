@@ -8,7 +8,7 @@ calibrate: true
 objective: val/balanced_accuracy
 plots: true
 paths:
-  root_dir: /work/main
+  root_dir: /tmp/s6/wt_park
   output_dir: <run>
   cache_dir: /root/.cache/pedstate
 data:
@@ -20,6 +20,7 @@ data:
   library_fraction: 0.8
   motion_library: null
   step_width: narrow
+  parked_fraction: 0.5
 motion:
   library_fraction: 0.8
   library: null

@@ -32,9 +32,12 @@ from pedstate.rundir import RunDir, write_json, write_text
 # generated test), the age group and windows from each track's start (a new track's first second
 # learned, not read as a still body: the OpenPose sample's track starts up on three seeds of
 # three, keypoint jitter from behind costing less) and averaged weights (steadier calls head-on),
-# on the default data, whose pedestrians move four in five as recorded people do (motion=mixed);
-# docs/synthetic.md.
-RECIPE = ("features=pose_age", "loader.windows_from_start=true", "callbacks=averaged")
+# on the default data, whose pedestrians move four in five as recorded people do (motion=mixed),
+# half of its videos filmed from a parked car (data.parked_fraction=0.5: where the car moves, a
+# pedestrian's growth in the image is mostly the car's approach, so a model trained on driving
+# alone does not read a walker's own approach or retreat; fixed cameras and a car waiting at a
+# crossing are common); docs/synthetic.md.
+RECIPE = ("features=pose_age", "loader.windows_from_start=true", "callbacks=averaged", "data.parked_fraction=0.5")
 # Two members: the recipe on the default data, whose walkers set their feet down close together,
 # and on data whose walkers' feet are spaced as standers' are (data.step_width=drawn). Head-on,
 # the first reads walking partly from feet close together, the second from the legs' apparent
