@@ -2,9 +2,9 @@
 
 The output directory is named by a hash of every generation parameter (seed, size, the knobs in
 DEFAULTS, GENERATOR_VERSION and a digest of the generator's source), so a changed parameter or
-generator gets a fresh directory and an unchanged one is reused. Videos are written into a private temporary directory which is
-renamed into place in one step, with the DONE marker as its last file, so a crashed or concurrent
-run never leaves a half-written dataset under the final name.
+generator gets a fresh directory and an unchanged one is reused. Videos are written into a
+private temporary directory which is renamed into place in one step, with the DONE marker as its
+last file, so a crashed or concurrent run never leaves a half-written dataset under the final name.
 Every video draws from its own SeedSequence child (seed, video index): the output does not
 depend on the order videos are generated in.
 """
@@ -80,21 +80,22 @@ def resolve_params(num_videos: int, seed: int, params: dict) -> dict:
                          f"got {step_width!r}", "e.g. data.step_width=drawn")
     if step_width != STEP_WIDTH:
         p["step_width"] = step_width
-    parked = float(params.get("parked_fraction") or PARKED_FRACTION)
-    if not 0.0 <= parked <= 1.0:
-        raise InputError("config", "data", f"parked_fraction must be in [0, 1], got {parked}",
-                         "e.g. data.parked_fraction=0.5")
+    parked = _fraction(params, "parked_fraction", PARKED_FRACTION, 0.5)
     if parked > 0:
         p["parked_fraction"] = parked
-    fraction = float(params.get("library_fraction") or 0.0)
-    if not 0.0 <= fraction <= 1.0:
-        raise InputError("config", "data", f"library_fraction must be in [0, 1], got {fraction}",
-                         "e.g. data.library_fraction=0.8")
+    fraction = _fraction(params, "library_fraction", MOTION["library_fraction"], 0.8)
     if fraction > 0:
         lib = params.get("motion_library") or None
         lib = str(Path(lib).resolve()) if lib else None
         p.update(library_fraction=fraction, motion_library=lib, motion_digest=filmed.library(lib).digest)
     return p
+
+
+def _fraction(params: dict, name: str, default: float, example: float) -> float:
+    value = float(params.get(name) or default)
+    if not 0.0 <= value <= 1.0:
+        raise InputError("config", "data", f"{name} must be in [0, 1], got {value}", f"e.g. data.{name}={example}")
+    return value
 
 
 @functools.cache

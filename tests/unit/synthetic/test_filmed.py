@@ -146,6 +146,8 @@ def test_parked_cars_film_their_share_of_the_videos_and_leave_the_others_as_they
             parked.append(i)
         else:  # the moving twin, frame for frame
             assert video.vehicle == moving.vehicle
-            assert all(np.array_equal(a.det["keypoints"], b.det["keypoints"]) for a, b in zip(video.tracks, moving.tracks))
+            assert all(np.array_equal(a.det["keypoints"], b.det["keypoints"])
+                       for a, b in zip(video.tracks, moving.tracks))
     assert 3 <= len(parked) <= 5  # spread evenly over the videos (a Weyl sequence), not drawn
-    assert any(set(scene.simulate_video(np.random.default_rng(i), "v", default, i).vehicle) != {"stopped"} for i in parked)
+    assert any(set(scene.simulate_video(np.random.default_rng(i), "v", default, i).vehicle) != {"stopped"}
+               for i in parked)
