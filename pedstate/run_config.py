@@ -70,7 +70,7 @@ def trusted_run_config(path: Path, fix: str = "", vouched: frozenset[str] = froz
         saved = OmegaConf.select(OmegaConf.create(container), key, default=None)
         if isinstance(saved, str) and saved.rstrip("/") and saved.rstrip("/") != str(now).rstrip("/"):
             moves[saved.rstrip("/")] = str(now).rstrip("/")
-    container = _moved(container, moves)
+    container = moved(container, moves)
     for key, value, is_target in _leaves(container, ""):
         # "\\${x}" in the file resolves to the text "${x}", which would be resolved again when
         # built, after this check: refuse it.
@@ -97,19 +97,19 @@ def _leaves(node, prefix: str, is_target: bool = False):
         yield prefix, node, is_target
 
 
-def _moved(node, moves: dict[str, str]):
+def moved(node, moves: dict[str, str]):
     """``node`` with every string that is one of ``moves``' directories, or a path under it, moved
     to where ``moves`` maps that directory.
 
-    >>> _moved({"a": ["/old/run/checkpoints", "/old/runs"], "b": "/old/run"}, {"/old/run": "/new"})
+    >>> moved({"a": ["/old/run/checkpoints", "/old/runs"], "b": "/old/run"}, {"/old/run": "/new"})
     {'a': ['/new/checkpoints', '/old/runs'], 'b': '/new'}
-    >>> _moved({"c": "/old/run/cache/x"}, {"/old/run": "/new", "/old/run/cache": "/cache"})
+    >>> moved({"c": "/old/run/cache/x"}, {"/old/run": "/new", "/old/run/cache": "/cache"})
     {'c': '/cache/x'}
     """
     if isinstance(node, dict):
-        return {k: _moved(v, moves) for k, v in node.items()}
+        return {k: moved(v, moves) for k, v in node.items()}
     if isinstance(node, list):
-        return [_moved(v, moves) for v in node]
+        return [moved(v, moves) for v in node]
     if isinstance(node, str):
         for old, new in sorted(moves.items(), key=lambda m: -len(m[0])):  # the deepest first: a cache in a run
             if node == old or node.startswith(old + "/"):

@@ -8,12 +8,12 @@ calibrate: true
 objective: val/balanced_accuracy
 plots: true
 paths:
-  root_dir: /tmp/s6/wt_park
+  root_dir: <cwd>
   output_dir: <run>
-  cache_dir: /root/.cache/pedstate
+  cache_dir: <cache>
 data:
   _target_: pedstate.data.SyntheticSource
-  cache_dir: /root/.cache/pedstate
+  cache_dir: <cache>
   num_videos: 960
   seed: 0
   subsets: null
@@ -35,7 +35,7 @@ loader:
   balance: subsample
   num_workers: 0
   feature_cache: false
-  feature_cache_dir: /root/.cache/pedstate/features
+  feature_cache_dir: <cache>/features
   windows_from_start: true
   body_shape: null
 features:

@@ -26,6 +26,7 @@ from omegaconf import OmegaConf
 from pedstate.errors import InputError
 from pedstate.locations import PRETRAINED_FILES
 from pedstate.rundir import RunDir, write_json, write_text
+from pedstate.run_config import moved
 
 # The default run, with the scale group (approach and retreat show where the legs move mostly in
 # depth: better on real people than the paper's four alone in 5 of 6 runs, within 0.01 on the
@@ -116,8 +117,7 @@ def build_shipped(output: Path, overrides: list[str], seeds: tuple[int, ...] = S
                    f"hydra.run.dir={tmp / 'calibrate'}")
         run_module("pedstate.evaluate", f"ckpt_path={ckpt}", "plots=false", f"hydra.run.dir={tmp / 'evaluate'}")
         os.replace(ckpt, new.path / "model.ckpt")
-        # the first run's record, its temporary directory named as such rather than by a path that is gone
-        new.write_config(first.config.read_text().replace(str(runs[0]), "<run>"))
+        new.write_config(shipped_config(first))
         export(new.path / "model.ckpt", new.path / "model.onnx")
         meta = json.loads((new.path / "model.json").read_text())
         meta["checkpoint"] = "model.ckpt"  # not the temporary path it was exported from
@@ -130,13 +130,25 @@ def build_shipped(output: Path, overrides: list[str], seeds: tuple[int, ...] = S
                                   if k not in ("checkpoint", "data", "metrics", "majority_baseline")},
                    "members": records,
                    "trained_by": " ".join(["python -m pedstate.pretrained", *(
-                       [f"--run {r}" for r in runs] if runs_given else [f"--seeds {','.join(map(str, seeds))}"]),
+                       [f"--run <run{i}>" for i, _ in enumerate(runs, 1)] if runs_given
+                       else [f"--seeds {','.join(map(str, seeds))}"]),
                        *overrides])}
         write_text(new.metrics, json.dumps(metrics, indent=2).replace(str(tmp), "<build>"), "metrics")
         output.mkdir(exist_ok=True)
         for name in PRETRAINED_FILES:  # all six written: only now replace the old ones, each rename atomic
             os.replace(new.path / name, output / name)
     return metrics
+
+
+def shipped_config(run: RunDir) -> str:
+    """The run's config.yaml as shipped, with no path of the machine that built it: the run's own
+    directory written "<run>", its working directory "<cwd>" and its cache "<cache>" (a reader
+    moves the cache to its own: ``trusted_run_config``)."""
+    cfg = OmegaConf.to_container(run.read_config(own_path_as="<run>"))
+    paths = cfg.get("paths", {})
+    cfg = moved(cfg, {str(paths[k]).rstrip("/"): f"<{name}>" for k, name in (("root_dir", "cwd"), ("cache_dir", "cache"))
+                      if paths.get(k)})
+    return OmegaConf.to_yaml(OmegaConf.create(cfg))
 
 
 def best_checkpoint(run: Path) -> Path:

@@ -6,6 +6,7 @@ import json
 
 import numpy as np
 import pytest
+from omegaconf import OmegaConf
 
 from pedstate.locations import PRETRAINED_FILES, pretrained_checkpoint, pretrained_files
 from pedstate.online import OnlineEstimator
@@ -28,6 +29,29 @@ def test_rebuilding_twice_gives_the_same_model(tmp_path):
     assert [(m["seed"], m["step_width"]) for m in ma["members"]] == [(3, "narrow"), (3, "drawn")]
     assert ma["calibration"]["temperature"] > 0
     assert json.loads((outs[0] / "model.json").read_text())["checkpoint"] == "model.ckpt"
+    assert absolute_paths(outs[0]) == []
+
+
+def absolute_paths(model_dir) -> list[str]:
+    """The strings of a shipped model's config.yaml, metrics.json and model.json that name a
+    path of the machine that built it."""
+    docs = [OmegaConf.to_container(OmegaConf.load(model_dir / "config.yaml"))]
+    docs += [json.loads((model_dir / name).read_text()) for name in ("metrics.json", "model.json")]
+    return [s for s in strings(docs) if any(word.startswith("/") for word in s.split())]
+
+
+def strings(node):
+    if isinstance(node, dict):
+        node = list(node.values())
+    if isinstance(node, list):
+        for value in node:
+            yield from strings(value)
+    elif isinstance(node, str):
+        yield node
+
+
+def test_the_shipped_files_name_no_path_of_the_machine_that_built_them():
+    assert absolute_paths(pretrained_files()[0].parent) == []
 
 
 @pytest.mark.slow
