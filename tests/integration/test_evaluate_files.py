@@ -17,7 +17,7 @@ from scipy.stats import rankdata
 from pedstate.errors import InputError
 from pedstate.evaluation.files import evaluate_files
 from tests.helpers.checkpoints import CONFIGS, save_checkpoint
-from tests.helpers.cli import TINY, run_cli
+from tests.helpers.cli import run_cli
 from tests.helpers.files import people, read_csv, write_alphapose
 from tests.helpers.tracks import SHARED, make_track
 
@@ -149,9 +149,6 @@ def test_realdev_numbers_equal_score_py(tmp_path):
     realdev = SHARED / "realdev"
     if not (realdev / "score.py").is_file():
         pytest.skip("../shared/realdev is not present")
-    run_cli("pedstate.train", *TINY, "trainer.max_epochs=1", f"hydra.run.dir={tmp_path / 'run'}",
-            cache=tmp_path / "cache")
-    ckpt = json.loads((tmp_path / "run" / "metrics.json").read_text())["best_checkpoint"]
     clips = tmp_path / "clips"
     clips.mkdir()
     for name in REALDEV_CLIPS:
@@ -159,7 +156,7 @@ def test_realdev_numbers_equal_score_py(tmp_path):
     with open(realdev / "labels.csv") as f:
         rows = [r for r in csv.reader(f)]
     labels = write_labels(tmp_path / "labels.csv", [r for r in rows[1:] if r[0] in REALDEV_CLIPS])
-    run_cli("pedstate.evaluate", f"ckpt_path={ckpt}", f"input={clips}", f"labels={labels}", VIEWS, "plots=false",
+    run_cli("pedstate.evaluate", f"input={clips}", f"labels={labels}", VIEWS, "plots=false",  # the shipped model
             f"hydra.run.dir={tmp_path / 'ev'}", cache=tmp_path / "cache")
     m = json.loads((tmp_path / "ev" / "metrics.json").read_text())
     score = subprocess.run([sys.executable, str(realdev / "score.py"), str(labels), str(tmp_path / "ev" / "predictions.csv")],
