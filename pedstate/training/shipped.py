@@ -130,7 +130,7 @@ def build_shipped(output: Path, overrides: list[str], seeds: tuple[int, ...] = S
                                   if k not in ("checkpoint", "data", "metrics", "majority_baseline")},
                    "members": records,
                    "trained_by": " ".join(["python -m pedstate.pretrained", *(
-                       [f"--run <run{i}>" for i, _ in enumerate(runs, 1)] if runs_given
+                       [f"--run <run{i}>" for i in range(1, len(runs) + 1)] if runs_given
                        else [f"--seeds {','.join(map(str, seeds))}"]),
                        *overrides])}
         write_text(new.metrics, json.dumps(metrics, indent=2).replace(str(tmp), "<build>"), "metrics")
