@@ -15,3 +15,6 @@ step_width: narrow
 # the share of videos filmed from a parked car (the camera stands still: a pedestrian's growth or
 # shrinking in the image is then their own approach or retreat); 0: the car drives, slows and stops
 parked_fraction: 0.0
+# the pose estimator's localisation error (jitter) as a multiple of the generator's own, whose
+# per-track level is drawn log-uniform from near hand-annotation quality to heavy detector noise
+noise_scale: 1.0

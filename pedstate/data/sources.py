@@ -216,12 +216,13 @@ class SyntheticSource:
 
     def __init__(self, cache_dir: str, num_videos: int | None = None, seed: int = 0, library_fraction: float = 0.0,
                  motion_library: str | None = None, step_width: str | None = None, parked_fraction: float = 0.0,
-                 **jaad_kwargs):
+                 noise_scale: float = 1.0, **jaad_kwargs):
         self.cache_dir, self.num_videos, self.seed = Path(cache_dir), num_videos, seed
         # the share of pedestrians moving as recorded people (conf/motion/), from which library
         self.library_fraction, self.motion_library = float(library_fraction or 0.0), motion_library
         self.step_width = step_width  # walkers' feet (synthetic.behaviour.STEP_WIDTHS); None: the generator's default
         self.parked_fraction = float(parked_fraction or 0.0)  # the share of videos filmed from a parked car
+        self.noise_scale = float(noise_scale)  # the pose estimator's localisation error, x the generator's own
         self.jaad_kwargs = jaad_kwargs
 
     def _params(self) -> dict:
@@ -229,7 +230,8 @@ class SyntheticSource:
         motion = {"library_fraction": self.library_fraction, "motion_library": self.motion_library}
         return {**(motion if self.library_fraction > 0 else {}),
                 **({"step_width": self.step_width} if self.step_width else {}),
-                **({"parked_fraction": self.parked_fraction} if self.parked_fraction > 0 else {})}
+                **({"parked_fraction": self.parked_fraction} if self.parked_fraction > 0 else {}),
+                **({"noise_scale": self.noise_scale} if self.noise_scale != 1.0 else {})}
 
     def load(self) -> dict[str, list[Track]]:
         return self.source().load()

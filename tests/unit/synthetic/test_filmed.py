@@ -151,3 +151,30 @@ def test_parked_cars_film_their_share_of_the_videos_and_leave_the_others_as_they
     assert 3 <= len(parked) <= 5  # spread evenly over the videos (a Weyl sequence), not drawn
     assert any(set(scene.simulate_video(np.random.default_rng(i), "v", default, i).vehicle) != {"stopped"}
                for i in parked)
+
+
+def test_noise_scale_reaches_the_detector_and_keys_its_own_dataset(tmp_path, monkeypatch):
+    """``data.noise_scale`` multiplies every track's drawn localisation error; 1 is the default
+    data, key included, and a scale that is not a positive number is refused."""
+    from pedstate.data import SyntheticSource
+    from pedstate.errors import InputError
+    from pedstate.synthetic import detector
+
+    default = resolve_params(1, 0, {})
+    assert dataset_key(resolve_params(1, 0, {"noise_scale": 1})) == dataset_key(default)
+    noisy = resolve_params(1, 0, {"noise_scale": 1.5})
+    assert dataset_key(noisy) != dataset_key(default)
+    for bad in (0, -1.0, float("nan"), float("inf")):
+        with pytest.raises(InputError, match="noise_scale must be a positive number"):
+            resolve_params(1, 0, {"noise_scale": bad})
+    assert SyntheticSource(str(tmp_path), noise_scale=1.0)._params() == {}
+    assert SyntheticSource(str(tmp_path), noise_scale=1.5)._params() == {"noise_scale": 1.5}
+
+    drawn = []
+    quality = detector.sample_quality
+    monkeypatch.setattr(detector, "sample_quality", lambda rng, s: drawn.append(s) or quality(rng, s))
+    scene.simulate_video(np.random.default_rng(0), "v", noisy, 0)
+    assert drawn and set(drawn) == {1.5}
+    q1, q2 = quality(np.random.default_rng(3), 1.0), quality(np.random.default_rng(3), 1.5)
+    for k in ("sigma_rel", "sigma_abs"):
+        assert q2[k] == pytest.approx(1.5 * q1[k])
