@@ -222,7 +222,8 @@ class SyntheticSource:
         self.library_fraction, self.motion_library = float(library_fraction or 0.0), motion_library
         self.step_width = step_width  # walkers' feet (synthetic.behaviour.STEP_WIDTHS); None: the generator's default
         self.parked_fraction = float(parked_fraction or 0.0)  # the share of videos filmed from a parked car
-        self.noise_scale = float(noise_scale)  # the pose estimator's localisation error, x the generator's own
+        # the pose estimator's localisation error, x the generator's own (resolve_params checks it)
+        self.noise_scale = 1.0 if noise_scale is None else noise_scale
         self.jaad_kwargs = jaad_kwargs
 
     def _params(self) -> dict:

@@ -75,9 +75,12 @@ def resolve_params(num_videos: int, seed: int, params: dict) -> dict:
                         f"known: {sorted(DEFAULTS) + sorted(MOTION) + list(EXTRA)}")
     p = {**DEFAULTS, **{k: v for k, v in params.items() if k in DEFAULTS}}
     p.update(num_videos=int(num_videos), seed=int(seed), version=GENERATOR_VERSION, source=source_digest())
-    p["noise_scale"] = float(p["noise_scale"])  # 1 and 1.0 are one dataset
+    try:
+        p["noise_scale"] = float(p["noise_scale"])  # 1 and 1.0 are one dataset
+    except (TypeError, ValueError):
+        p["noise_scale"] = math.nan
     if not 0.0 < p["noise_scale"] < math.inf:
-        raise InputError("config", "data", f"noise_scale must be a positive number, got {p['noise_scale']}",
+        raise InputError("config", "data", f"noise_scale must be a positive number, got {params['noise_scale']!r}",
                          "e.g. data.noise_scale=1.5 (the pose estimator's localisation error x 1.5)")
     step_width = params.get("step_width") or STEP_WIDTH
     if step_width not in behaviour.STEP_WIDTHS:

@@ -164,10 +164,11 @@ def test_noise_scale_reaches_the_detector_and_keys_its_own_dataset(tmp_path, mon
     assert dataset_key(resolve_params(1, 0, {"noise_scale": 1})) == dataset_key(default)
     noisy = resolve_params(1, 0, {"noise_scale": 1.5})
     assert dataset_key(noisy) != dataset_key(default)
-    for bad in (0, -1.0, float("nan"), float("inf")):
+    for bad in (0, -1.0, float("nan"), float("inf"), "loud", None):
         with pytest.raises(InputError, match="noise_scale must be a positive number"):
             resolve_params(1, 0, {"noise_scale": bad})
     assert SyntheticSource(str(tmp_path), noise_scale=1.0)._params() == {}
+    assert SyntheticSource(str(tmp_path), noise_scale=None)._params() == {}  # data.noise_scale=null: the default
     assert SyntheticSource(str(tmp_path), noise_scale=1.5)._params() == {"noise_scale": 1.5}
 
     drawn = []
