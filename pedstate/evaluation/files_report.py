@@ -63,6 +63,9 @@ def figures(job, preds: list[TrackPrediction], result: dict) -> list[str]:
             fig = plots.robustness_figure(robustness)
             paths.append(str(plots.save(fig, job.run.plots / "robustness.png")))
             tb.experiment.add_figure("robustness/drops", fig, close=False)
+            fig = plots.robustness_classes_figure(robustness)
+            paths.append(str(plots.save(fig, job.run.plots / "robustness_classes.png")))
+            tb.experiment.add_figure("robustness/classes", fig, close=False)
     tb.log_metrics(scalars, step=0)
     tb.finalize("success")
     return paths

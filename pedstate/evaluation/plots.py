@@ -193,34 +193,58 @@ def groups_figure(rows: dict[str, dict], pattern: str, threshold: float = 0.5):
     return fig
 
 
+def _cell_values(report: dict, key: str) -> np.ndarray:
+    """(groups, perturbations) of ``key`` in the report's perturbed rows; NaN where undefined."""
+    perturbed = report["perturbations"]
+    return np.array([[np.nan if perturbed[p].get(g, {}).get(key) is None else perturbed[p][g][key]
+                      for p in perturbed] for g in report["unperturbed"]], np.float64).reshape(
+        len(report["unperturbed"]), len(perturbed))
+
+
+def _heatmap(fig, ax, report: dict, values: np.ndarray, under: np.ndarray, cmap: str, label: str, base_key: str):
+    """Groups (rows, their unperturbed ``base_key``) x perturbations on a diverging scale centred
+    at 0, each cell the signed value over ``under``'s; blank where undefined."""
+    groups, perturbed = list(report["unperturbed"]), list(report["perturbations"])
+    finite = values[np.isfinite(values)]
+    lim = max(0.05, float(np.abs(finite).max()) if len(finite) else 0.0)
+    im = ax.imshow(values, cmap=cmap, vmin=-lim, vmax=lim, aspect="auto")
+    for i in range(len(groups)):
+        for j in range(len(perturbed)):
+            if np.isfinite(values[i, j]):
+                ax.text(j, i, f"{round(values[i, j], 3) + 0.0:+.3f}\n{under[i, j]:.3f}", ha="center", va="center",
+                        fontsize=6.5, color="white" if abs(values[i, j]) > 0.6 * lim else "black")
+    base = [report["unperturbed"][g].get(base_key) for g in groups]
+    ax.set_yticks(range(len(groups)), [f"{g} ({'–' if b is None else f'{b:.3f}'})" for g, b in zip(groups, base)],
+                  fontsize=7)
+    ax.set_xticks(range(len(perturbed)), perturbed, rotation=45, ha="right", fontsize=7)
+    fig.colorbar(im, ax=ax, label=label, shrink=0.8)
+
+
 def robustness_figure(report: dict, title: str = "Robustness: drop in balanced accuracy under each perturbation"):
     """Heatmap of ``labelled``'s "robustness": the drop (unperturbed - perturbed balanced accuracy)
     per group (rows) and perturbation (columns), on a diverging scale centred at 0 (red: worse),
     each cell annotated with the drop and the score; blank where undefined."""
-    perturbed = report["perturbations"]
-    groups = list(report["unperturbed"])
-    drop = np.array([[np.nan if perturbed[p].get(g, {}).get("drop") is None else perturbed[p][g]["drop"]
-                      for p in perturbed] for g in groups], np.float64).reshape(len(groups), len(perturbed))
-    score = np.array([[np.nan if perturbed[p].get(g, {}).get("balanced_accuracy") is None
-                       else perturbed[p][g]["balanced_accuracy"] for p in perturbed] for g in groups],
-                     np.float64).reshape(len(groups), len(perturbed))
+    groups, perturbed = report["unperturbed"], report["perturbations"]
     fig = _figure(max(6.0, 0.85 * len(perturbed) + 2.6), max(3.0, 0.42 * len(groups) + 2.2))
     ax = fig.add_subplot()
-    finite = drop[np.isfinite(drop)]
-    lim = max(0.05, float(np.abs(finite).max()) if len(finite) else 0.0)
-    im = ax.imshow(drop, cmap="RdBu_r", vmin=-lim, vmax=lim, aspect="auto")
-    for i in range(len(groups)):
-        for j in range(len(perturbed)):
-            if np.isfinite(drop[i, j]):
-                ax.text(j, i, f"{round(drop[i, j], 3) + 0.0:+.3f}\n{score[i, j]:.3f}", ha="center", va="center",
-                        fontsize=6.5, color="white" if abs(drop[i, j]) > 0.6 * lim else "black")
-    base = [report["unperturbed"][g].get("balanced_accuracy") for g in groups]
-    ax.set_yticks(range(len(groups)), [f"{g} ({'–' if b is None else f'{b:.3f}'})" for g, b in zip(groups, base)],
-                  fontsize=7)
-    ax.set_xticks(range(len(perturbed)), list(perturbed), rotation=45, ha="right", fontsize=7)
+    _heatmap(fig, ax, report, _cell_values(report, "drop"), _cell_values(report, "balanced_accuracy"), "RdBu_r",
+             "drop in balanced accuracy", "balanced_accuracy")
     ax.set_title(f"{title}\ncells: drop (unperturbed - perturbed, red: worse)\nover the perturbed score; "
                  "rows: group (unperturbed score)", fontsize=8)
-    fig.colorbar(im, ax=ax, label="drop in balanced accuracy", shrink=0.8)
+    return fig
+
+
+def robustness_classes_figure(report: dict):
+    """Which class each perturbation costs: walking recall (top) and standing recall (bottom)
+    under it, less the unperturbed recall, per group and perturbation (red: that class missed
+    more often), each cell over the perturbed recall."""
+    groups, perturbed = report["unperturbed"], report["perturbations"]
+    fig = _figure(max(6.0, 0.85 * len(perturbed) + 2.6), 2 * max(3.0, 0.42 * len(groups) + 1.6))
+    for ax, name in zip(fig.subplots(2, 1), ("walking", "standing")):
+        _heatmap(fig, ax, report, _cell_values(report, f"{name}_recall_change"),
+                 _cell_values(report, f"{name}_recall"), "RdBu", f"change in {name} recall", f"{name}_recall")
+        ax.set_title(f"{name} recall under each perturbation less unperturbed (red: {name} missed more often), "
+                     f"over the perturbed recall; rows: group (unperturbed {name} recall)", fontsize=8)
     return fig
 
 

@@ -29,6 +29,7 @@ from pedstate.prediction.stream import predict_clips
 
 log = logging.getLogger(__name__)
 KEPT = ("frames", "balanced_accuracy", "walking_recall", "standing_recall", "auroc")
+CLASSES = ("walking", "standing")
 
 
 def _number(value):
@@ -37,15 +38,22 @@ def _number(value):
 
 def with_drops(scores: dict[str, dict], base: dict[str, dict] | None) -> dict[str, dict]:
     """Per group the kept metrics (None where undefined) and, against ``base``, the drop in
-    balanced accuracy (unperturbed - perturbed, rounded to 1e-12; None where either is undefined)."""
+    balanced accuracy (unperturbed - perturbed) and each class's recall change (perturbed -
+    unperturbed: which class the change costs), rounded to 1e-12; None where either is undefined."""
     out = {}
     for group, m in scores.items():
         row = {k: _number(m.get(k)) for k in KEPT}
         if base is not None:
-            before, after = (base.get(group) or {}).get("balanced_accuracy"), row["balanced_accuracy"]
-            row["drop"] = None if before is None or after is None else round(before - after, 12)
+            before = base.get(group) or {}
+            row["drop"] = _difference(before.get("balanced_accuracy"), row["balanced_accuracy"])
+            for name in CLASSES:
+                row[f"{name}_recall_change"] = _difference(row[f"{name}_recall"], before.get(f"{name}_recall"))
         out[group] = row
     return out
+
+
+def _difference(a, b):
+    return None if a is None or b is None else round(a - b, 12)
 
 
 def _cell(value, fmt: str = "{:.3f}") -> str:
@@ -80,8 +88,30 @@ def robustness_table(report: dict) -> str:
     return "\n".join(lines)
 
 
+def classes_table(report: dict) -> str:
+    """Markdown: a row per group, its unperturbed walking / standing recall, then per perturbation
+    each recall's change (perturbed - unperturbed: negative, that class is missed more often).
+
+    >>> base = with_drops({"c02": {"walking_recall": 0.8, "standing_recall": 0.9}}, None)
+    >>> long = with_drops({"c02": {"walking_recall": 0.7, "standing_recall": 0.95}}, base)
+    >>> print(classes_table({"unperturbed": base, "perturbations": {"limbs_long": long}}))
+    | group | unperturbed walking / standing | limbs_long |
+    | --- | --- | --- |
+    | c02 | 0.800 / 0.900 | -0.100 / +0.050 |
+    """
+    base, perturbed = report["unperturbed"], report["perturbations"]
+    lines = ["| group | unperturbed walking / standing | " + " | ".join(perturbed) + " |",
+             "|" + " --- |" * (2 + len(perturbed))]
+    for group, row in base.items():
+        cells = [" / ".join(_cell(p.get(group, {}).get(f"{c}_recall_change"), "{:+.3f}") for c in CLASSES)
+                 for p in perturbed.values()]
+        lines.append(f"| {group} | " + " / ".join(_cell(row[f"{c}_recall"]) for c in CLASSES) + " | "
+                     + " | ".join(cells) + " |")
+    return "\n".join(lines)
+
+
 def robustness_markdown(report: dict, command: str = "") -> str:
-    """``robustness.md``: what the cells are, and the table."""
+    """``robustness.md``: what the cells are, the table, and which class each change costs."""
     head = ["# Robustness report", "",
             "Balanced accuracy of the labelled frames by group under each perturbation "
             "(`pedstate.tracks.perturb`); in brackets the drop from the unperturbed score "
@@ -89,11 +119,15 @@ def robustness_markdown(report: dict, command: str = "") -> str:
             f"{report.get('seed', 0)}, source frame rate {report.get('source_fps', 30):g} fps.", ""]
     if command:
         head += [f"    {command}", ""]
-    return "\n".join(head + [robustness_table(report), ""])
+    classes = ["## Which class each change costs", "",
+               "Walking and standing recall under each perturbation less their unperturbed values "
+               "(negative: that class is missed more often).", ""]
+    return "\n".join(head + [robustness_table(report), ""] + classes + [classes_table(report), ""])
 
 
 def robustness_scalars(report: dict) -> dict[str, float]:
-    """``robustness/<perturbation>/<group>/balanced_accuracy`` (and ``.../drop``) for TensorBoard.
+    """``robustness/<perturbation>/<group>/balanced_accuracy`` (and ``.../drop`` and each class's
+    recall) for TensorBoard.
 
     >>> robustness_scalars({"perturbations": {"mirrored": {"overall": {"balanced_accuracy": 0.9, "drop": 0.01}}}})
     {'robustness/mirrored/overall/balanced_accuracy': 0.9, 'robustness/mirrored/overall/drop': 0.01}
@@ -101,7 +135,7 @@ def robustness_scalars(report: dict) -> dict[str, float]:
     out = {}
     for name, rows in report["perturbations"].items():
         for group, row in rows.items():
-            for key in ("balanced_accuracy", "drop"):
+            for key in ("balanced_accuracy", "drop", "walking_recall", "standing_recall"):
                 if row.get(key) is not None:
                     out[f"robustness/{name}/{group}/{key}"] = float(row[key])
     return out

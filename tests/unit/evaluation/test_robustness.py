@@ -105,23 +105,34 @@ def test_the_report_scores_each_perturbation_by_group_with_drops_table_heatmap_a
         rows = r["perturbations"][name]
         assert list(rows) == groups
         for g in groups:
-            assert set(rows[g]) == {"frames", "balanced_accuracy", "walking_recall", "standing_recall", "auroc", "drop"}
-            before = r["unperturbed"][g]["balanced_accuracy"]
-            assert rows[g]["drop"] == pytest.approx(before - rows[g]["balanced_accuracy"])
+            assert set(rows[g]) == {"frames", "balanced_accuracy", "walking_recall", "standing_recall", "auroc", "drop",
+                                    "walking_recall_change", "standing_recall_change"}
+            before = r["unperturbed"][g]
+            assert rows[g]["drop"] == pytest.approx(before["balanced_accuracy"] - rows[g]["balanced_accuracy"])
+            for c in ("walking", "standing"):
+                if before[f"{c}_recall"] is None or rows[g][f"{c}_recall"] is None:
+                    assert rows[g][f"{c}_recall_change"] is None
+                else:
+                    change = rows[g][f"{c}_recall"] - before[f"{c}_recall"]
+                    assert rows[g][f"{c}_recall_change"] == pytest.approx(change)
     assert r["perturbations"]["fps_15"]["overall"]["frames"] == pytest.approx(185 / 2, abs=4)  # half the frames
     assert r["perturbations"]["mirrored"]["overall"]["frames"] == 185
     table = (out / "robustness.md").read_text()
     assert "| group | unperturbed | hip_narrow | fps_15 | mirrored |" in table
     front = r["perturbations"]["hip_narrow"]["c02_front"]
     assert f"{front['balanced_accuracy']:.3f} ({front['drop']:.3f})" in table.split("| c02_front |")[1].splitlines()[0]
+    costs = table.split("## Which class each change costs")[1].split("| c02_front |")[1].splitlines()[0]
+    assert f"{front['walking_recall_change']:+.3f} / {front['standing_recall_change']:+.3f}" in costs
     assert (out / "plots" / "robustness.png").stat().st_size > 1000
+    assert (out / "plots" / "robustness_classes.png").stat().st_size > 1000
     tags = {"images": set(), "scalars": set()}
     for events in (out / "tensorboard").glob("events.out.tfevents.*"):
         found = EventAccumulator(str(events)).Reload().Tags()
         for kind in tags:
             tags[kind] |= set(found[kind])
-    assert "robustness/drops" in tags["images"]
-    assert {f"robustness/{n}/{g}/balanced_accuracy" for n in chosen for g in groups} <= tags["scalars"]
+    assert {"robustness/drops", "robustness/classes"} <= tags["images"]
+    assert {f"robustness/{n}/{g}/{k}" for n in chosen for g in groups
+            for k in ("balanced_accuracy", "walking_recall", "standing_recall")} <= tags["scalars"]
 
 
 def test_an_unknown_perturbation_is_named_before_any_prediction(ckpt, clips, tmp_path):
@@ -169,3 +180,21 @@ def test_the_heatmap_draws_the_drops_on_a_diverging_scale_centred_at_zero_with_e
     assert drops[0].tolist() == [0.1, -0.05] and drops[1, 0] == 0.2 and np.isnan(drops[1, 1])
     assert sorted(t.get_text() for t in ax.texts) == ["+0.100\n0.800", "+0.200\n0.600", "-0.050\n0.950"]
     assert "drop" in ax.get_title() and [t.get_text() for t in ax.get_xticklabels()] == ["hip_narrow", "mirrored"]
+
+
+def test_the_class_heatmaps_draw_each_recall_change_red_where_that_class_is_missed_more_often():
+    pytest.importorskip("matplotlib")
+    from pedstate.evaluation.plots import robustness_classes_figure
+    from pedstate.evaluation.robustness import with_drops
+
+    base = with_drops({"overall": {"walking_recall": 0.9, "standing_recall": 0.8},
+                       "c02": {"walking_recall": 0.8, "standing_recall": None}}, None)
+    long = with_drops({"overall": {"walking_recall": 0.7, "standing_recall": 0.85},
+                       "c02": {"walking_recall": 0.9, "standing_recall": 0.5}}, base)
+    walking, standing = robustness_classes_figure({"unperturbed": base, "perturbations": {"limbs_long": long}}).axes[:2]
+    assert walking.images[0].cmap.name == standing.images[0].cmap.name == "RdBu"  # low (worse) is red
+    assert np.ma.filled(walking.images[0].get_array(), np.nan)[:, 0] == pytest.approx([-0.2, 0.1])
+    cost = np.ma.filled(standing.images[0].get_array(), np.nan)[:, 0]
+    assert cost[0] == pytest.approx(0.05) and np.isnan(cost[1])  # no unperturbed standing recall: blank
+    assert sorted(t.get_text() for t in walking.texts) == ["+0.100\n0.900", "-0.200\n0.700"]
+    assert [t.get_text() for t in standing.get_yticklabels()] == ["overall (0.800)", "c02 (–)"]
