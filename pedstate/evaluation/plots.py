@@ -201,10 +201,11 @@ def _cell_values(report: dict, key: str) -> np.ndarray:
         len(report["unperturbed"]), len(perturbed))
 
 
-def _heatmap(fig, ax, report: dict, values: np.ndarray, under: np.ndarray, cmap: str, label: str, base_key: str):
-    """Groups (rows, their unperturbed ``base_key``) x perturbations on a diverging scale centred
-    at 0, each cell the signed value over ``under``'s; blank where undefined."""
+def _heatmap(fig, ax, report: dict, key: str, score: str, cmap: str, label: str):
+    """Groups (rows, with their unperturbed ``score``) x perturbations: each cell's ``key`` on a
+    diverging scale centred at 0, annotated with it over the perturbed ``score``; blank where undefined."""
     groups, perturbed = list(report["unperturbed"]), list(report["perturbations"])
+    values, under = _cell_values(report, key), _cell_values(report, score)
     finite = values[np.isfinite(values)]
     lim = max(0.05, float(np.abs(finite).max()) if len(finite) else 0.0)
     im = ax.imshow(values, cmap=cmap, vmin=-lim, vmax=lim, aspect="auto")
@@ -213,7 +214,7 @@ def _heatmap(fig, ax, report: dict, values: np.ndarray, under: np.ndarray, cmap:
             if np.isfinite(values[i, j]):
                 ax.text(j, i, f"{round(values[i, j], 3) + 0.0:+.3f}\n{under[i, j]:.3f}", ha="center", va="center",
                         fontsize=6.5, color="white" if abs(values[i, j]) > 0.6 * lim else "black")
-    base = [report["unperturbed"][g].get(base_key) for g in groups]
+    base = [report["unperturbed"][g].get(score) for g in groups]
     ax.set_yticks(range(len(groups)), [f"{g} ({'–' if b is None else f'{b:.3f}'})" for g, b in zip(groups, base)],
                   fontsize=7)
     ax.set_xticks(range(len(perturbed)), perturbed, rotation=45, ha="right", fontsize=7)
@@ -227,8 +228,7 @@ def robustness_figure(report: dict, title: str = "Robustness: drop in balanced a
     groups, perturbed = report["unperturbed"], report["perturbations"]
     fig = _figure(max(6.0, 0.85 * len(perturbed) + 2.6), max(3.0, 0.42 * len(groups) + 2.2))
     ax = fig.add_subplot()
-    _heatmap(fig, ax, report, _cell_values(report, "drop"), _cell_values(report, "balanced_accuracy"), "RdBu_r",
-             "drop in balanced accuracy", "balanced_accuracy")
+    _heatmap(fig, ax, report, "drop", "balanced_accuracy", "RdBu_r", "drop in balanced accuracy")
     ax.set_title(f"{title}\ncells: drop (unperturbed - perturbed, red: worse)\nover the perturbed score; "
                  "rows: group (unperturbed score)", fontsize=8)
     return fig
@@ -241,8 +241,7 @@ def robustness_classes_figure(report: dict):
     groups, perturbed = report["unperturbed"], report["perturbations"]
     fig = _figure(max(6.0, 0.85 * len(perturbed) + 2.6), 2 * max(3.0, 0.42 * len(groups) + 1.6))
     for ax, name in zip(fig.subplots(2, 1), ("walking", "standing")):
-        _heatmap(fig, ax, report, _cell_values(report, f"{name}_recall_change"),
-                 _cell_values(report, f"{name}_recall"), "RdBu", f"change in {name} recall", f"{name}_recall")
+        _heatmap(fig, ax, report, f"{name}_recall_change", f"{name}_recall", "RdBu", f"change in {name} recall")
         ax.set_title(f"{name} recall under each perturbation less unperturbed (red: {name} missed more often), "
                      f"over the perturbed recall; rows: group (unperturbed {name} recall)", fontsize=8)
     return fig
