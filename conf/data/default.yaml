@@ -18,3 +18,6 @@ parked_fraction: 0.0
 # the pose estimator's localisation error (jitter) as a multiple of the generator's own, whose
 # per-track level is drawn log-uniform from near hand-annotation quality to heavy detector noise
 noise_scale: 1.0
+# the boxes the tracks carry where a pose is attached: annotation (the generated annotator's) |
+# detector (the pose entries' own, as predict reads pose files: what a box group will be run on)
+box_source: annotation

@@ -22,6 +22,9 @@ min_height: 0
 require_pose: false
 # box overlap needed to attach a pose to an annotated track
 min_iou: 0.3
+# the boxes where a pose is attached: annotation (the annotator's) | detector (the pose entry's own,
+# as predict reads pose files: what a box group will be run on)
+box_source: annotation
 # false: count and log bad entries instead of stopping at the first one
 strict: true
 cache_dir: ${paths.cache_dir}

@@ -26,6 +26,9 @@ from pedstate.tracks.track import OCCLUSION, PARSER_TAG, UNKNOWN, Track
 log = logging.getLogger(__name__)
 
 
+BOX_SOURCES = ("annotation", "detector")  # JaadSource(box_source=...)
+
+
 class JaadSource:
     """Tracks of a JAAD-shaped tree, per subset.
 
@@ -47,6 +50,9 @@ class JaadSource:
         train_fraction: keep this share of the train subset's videos (after any hold-out), the
             same ones for a given share and each share's within every larger one: a learning curve.
         min_iou: box overlap needed to attach a pose to a track.
+        box_source: the boxes the tracks carry where a pose is attached: ``annotation`` (the
+            annotator's) or ``detector`` (the pose entry's own box, as ``predict`` reads pose files:
+            a box group trained on it sees the boxes it will be run on).
         strict: raise on bad entries; False counts and logs skips instead.
         cache_dir: where parsed annotations are cached (None: no cache).
     """
@@ -55,7 +61,7 @@ class JaadSource:
                  holdout_every: int | None = None, holdout_fold: int | None = None, poses: str | None = None, pose_format: str = "alphapose",
                  max_occlusion: str = "part", min_height: float = 0.0, min_iou: float = 0.3,
                  strict: bool = True, cache_dir: str | None = None, require_pose: bool = False,
-                 train_fraction: float = 1.0):
+                 train_fraction: float = 1.0, box_source: str = "annotation"):
         self.root = Path(root)
         self.split = split
         self.subsets = {k: list(v) for k, v in (subsets or {"train": ["train"], "val": ["val"], "test": ["test"]}).items()}
@@ -82,6 +88,10 @@ class JaadSource:
         self.max_occlusion = OCCLUSION[max_occlusion]
         self.min_height, self.min_iou, self.strict, self.require_pose = min_height, min_iou, strict, require_pose
         self.cache_dir = Path(cache_dir) / "jaad" if cache_dir else None
+        if box_source not in BOX_SOURCES:
+            raise InputError("config", "data", f"data.box_source must be one of {list(BOX_SOURCES)}, "
+                             f"got {box_source!r}", "e.g. data.box_source=detector")
+        self.box_source = box_source
 
     def videos(self, train_share: bool = True) -> dict[str, list[str]]:
         """Subset -> video names, hold-out (and ``train_fraction`` unless train_share is False) applied;
@@ -125,7 +135,8 @@ class JaadSource:
         """What the loaded tracks derive from, for the feature cache (``pedstate.sequences.on_disk``):
         the settings and the path, size and modification time of every file read (annotations,
         vehicle files, split files, poses), so an edited annotation or pose file makes a new entry."""
-        settings = {k: str(v) for k, v in sorted(vars(self).items()) if k not in ("cache_dir", "pose_stats")}
+        settings = {k: str(v) for k, v in sorted(vars(self).items()) if k not in ("cache_dir", "pose_stats")
+                    and (k, v) != ("box_source", "annotation")}  # the default keeps the key it had
         return {"settings": settings, "files": file_key(self.input_files(), PARSER_TAG)}
 
     def input_files(self) -> list[Path]:
@@ -197,7 +208,7 @@ class JaadSource:
             if detections is None:
                 no_pose.append(video)
                 detections = []
-            for k, v in attach_poses(tracks, detections, self.min_iou).items():
+            for k, v in attach_poses(tracks, detections, self.min_iou, self.box_source == "detector").items():
                 totals[k] += v
             show_progress(i + 1, len(by_video), started, f"[poses] matched {{}} {self.pose_format} videos")
         if no_pose:

@@ -42,8 +42,10 @@ def greedy_pairs(overlap: np.ndarray, min_iou: float) -> tuple[np.ndarray, np.nd
     return np.array(out_r, int), np.array(out_c, int)
 
 
-def attach_poses(tracks: list[Track], detections: list[Detection], min_iou: float = 0.3) -> dict:
-    """Fill ``keypoints`` and ``pose_mask`` of the tracks of one video in place.
+def attach_poses(tracks: list[Track], detections: list[Detection], min_iou: float = 0.3,
+                 detector_boxes: bool = False) -> dict:
+    """Fill ``keypoints`` and ``pose_mask`` of the tracks of one video in place (and, with
+    ``detector_boxes``, their boxes with the matched detections' boxes).
 
     Per frame, pairs are taken greedily by descending IoU so a detection serves at most
     one track. Returns counts of matched / missing frames and unused detections.
@@ -74,6 +76,8 @@ def attach_poses(tracks: list[Track], detections: list[Detection], min_iou: floa
                 track = tracks[owner[s_]]
                 track.keypoints[step[s_]] = detections[d_].keypoints
                 track.pose_mask[step[s_]] = True
+                if detector_boxes:
+                    track.boxes[step[s_]] = detections[d_].box
                 matched += 1
     total = sum(len(tr) for tr in tracks)
     return {"frames": total, "matched": matched, "missing": total - matched,

@@ -12,7 +12,7 @@ from pedstate.data import JaadSource
 from pedstate.errors import InputError
 from pedstate.tracks.alphapose import read_alphapose
 from pedstate.tracks.coco import read_coco
-from pedstate.tracks.detections import box_of, sanitize_keypoints
+from pedstate.tracks.detections import Detection, box_of, sanitize_keypoints
 from pedstate.tracks.jaad import read_videos
 from pedstate.tracks.keypoints import J
 from pedstate.tracks.linking import link_detections
@@ -179,3 +179,31 @@ def test_link_detections_gap_and_crossing():
     assert sorted(len(t) for t in tracks) == [9, 10]
     assert all((t.labels == -1).all() and np.all(np.diff(t.frames) > 0) for t in tracks)
     assert len(link_detections(a, max_gap=0)) == 2  # the gap at frame 4 ends the track
+
+
+def test_detector_boxes_replace_the_annotated_ones_where_a_pose_is_attached(tmp_path):
+    """``data.box_source=detector``: a matched frame carries its pose entry's box (what predict
+    reads from pose files); a frame without a pose keeps the annotator's; the default key holds."""
+    from tests.helpers.tracks import make_track
+
+    def attached(detector_boxes: bool):
+        track = make_track(6)
+        track.pose_mask[:] = False
+        annotated = track.boxes.copy()
+        shifted = annotated + np.array([3.0, -2.0, 5.0, 4.0])  # overlaps the annotation (IoU > 0.3)
+        dets = [Detection(int(f), shifted[i], track.keypoints[i]) for i, f in enumerate(track.frames) if i != 2]
+        attach_poses([track], dets, 0.3, detector_boxes=detector_boxes)
+        return track, annotated, shifted
+
+    track, annotated, shifted = attached(False)
+    assert np.array_equal(track.boxes, annotated)
+    track, annotated, shifted = attached(True)
+    assert np.allclose(track.boxes[[0, 1, 3, 4, 5]], shifted[[0, 1, 3, 4, 5]])
+    assert np.array_equal(track.boxes[2], annotated[2]) and not track.pose_mask[2]
+
+    root = write_tree(tmp_path / "J", videos=("video_0001",), splits={"s": {"train": ["video_0001"]}})
+    key = lambda **kw: JaadSource(str(root), split="s", **kw).cache_key()["settings"]  # noqa: E731
+    assert "box_source" not in key() and key(box_source="annotation") == key()
+    assert key(box_source="detector")["box_source"] == "detector"
+    with pytest.raises(InputError, match="data.box_source must be one of"):
+        JaadSource(str(root), box_source="tracker")
