@@ -75,13 +75,9 @@ def resolve_params(num_videos: int, seed: int, params: dict) -> dict:
                         f"known: {sorted(DEFAULTS) + sorted(MOTION) + list(EXTRA)}")
     p = {**DEFAULTS, **{k: v for k, v in params.items() if k in DEFAULTS}}
     p.update(num_videos=int(num_videos), seed=int(seed), version=GENERATOR_VERSION, source=source_digest())
-    try:
-        p["noise_scale"] = float(p["noise_scale"])  # 1 and 1.0 are one dataset
-    except (TypeError, ValueError):
-        p["noise_scale"] = math.nan
-    if not 0.0 < p["noise_scale"] < math.inf:
-        raise InputError("config", "data", f"noise_scale must be a positive number, got {params['noise_scale']!r}",
-                         "e.g. data.noise_scale=1.5 (the pose estimator's localisation error x 1.5)")
+    # 1 and 1.0 are one dataset
+    p["noise_scale"] = _number(params, "noise_scale", DEFAULTS["noise_scale"], lambda v: 0.0 < v < math.inf,
+                               "a positive number", "1.5 (the pose estimator's localisation error x 1.5)")
     step_width = params.get("step_width") or STEP_WIDTH
     if step_width not in behaviour.STEP_WIDTHS:
         raise InputError("config", "data", f"step_width must be one of {list(behaviour.STEP_WIDTHS)}, "
@@ -100,9 +96,20 @@ def resolve_params(num_videos: int, seed: int, params: dict) -> dict:
 
 
 def _fraction(params: dict, name: str, default: float, example: float) -> float:
-    value = float(params.get(name) or default)
-    if not 0.0 <= value <= 1.0:
-        raise InputError("config", "data", f"{name} must be in [0, 1], got {value}", f"e.g. data.{name}={example}")
+    return _number({name: params.get(name) or default}, name, default, lambda v: 0.0 <= v <= 1.0, "in [0, 1]",
+                   str(example))
+
+
+def _number(params: dict, name: str, default: float, ok, rule: str, example: str) -> float:
+    """``params[name]`` (``default`` where absent) as a float; an InputError naming the key where
+    it is no number or ``ok`` refuses it (NaN never passes a comparison)."""
+    given = params.get(name, default)
+    try:
+        value = float(given)
+    except (TypeError, ValueError):
+        value = math.nan
+    if not ok(value):
+        raise InputError("config", "data", f"{name} must be {rule}, got {given!r}", f"e.g. data.{name}={example}")
     return value
 
 
